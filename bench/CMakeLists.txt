@@ -1,0 +1,6 @@
+add_executable(cisim_bench
+  kernels/bench_beam_element.cpp
+  kernels/bench_block_tridiagonal.cpp
+  engine/bench_static_solve.cpp
+)
+target_link_libraries(cisim_bench PRIVATE cisim_engine cisim_kernels benchmark::benchmark_main)

@@ -1,0 +1,9 @@
+add_library(cisim_engine
+  scene/scene_toml.cpp
+  scene/default_scene.cpp
+  beam/beam_model.cpp
+  beam/static_solver.cpp
+)
+target_include_directories(cisim_engine PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(cisim_engine PUBLIC cisim_kernels Eigen3::Eigen tomlplusplus::tomlplusplus
+                                          spdlog::spdlog fmt::fmt)

@@ -1,0 +1,94 @@
+#pragma once
+/// @file scene.hpp
+/// @brief What a scene file describes, in the engine's units (mm, N, N*mm, MPa, rad).
+///
+/// Every value here has been validated by the parser: lengths are positive, directions
+/// have been normalised, nothing is NaN. Later issues add tables (cochlea, insertion,
+/// contact, membrane) beside these.
+
+#include <Eigen/Core>
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace cisim {
+
+/// One section of the implant: a straight or curved piece with a linear taper of its diameter.
+struct SectionSpec {
+  double length_mm = 0.0;
+  double diameter_start_mm = 0.0;  ///< at the end nearer the base (the tool)
+  double diameter_end_mm = 0.0;    ///< at the end nearer the tip
+  double youngs_modulus_MPa = 0.0;
+  double poisson_ratio = 0.0;
+  double density_kg_m3 = 0.0;
+  /// Rest curvature in the section's material frame (twist about d1, bending about d2, about d3).
+  Eigen::Vector3d rest_curvature_1_mm = Eigen::Vector3d::Zero();
+};
+
+/// The implant: sections from base to tip, and how finely it is discretised.
+struct ImplantSpec {
+  std::vector<SectionSpec> sections;
+  int elements = 0;  ///< beam elements over the whole length, spread evenly
+};
+
+/// The clamped base: position and orientation of the first node.
+struct BaseSpec {
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();    ///< implant tangent d1 at the base, unit
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitY();  ///< director d2, unit, orthogonal to axis
+};
+
+/// Dead loads at the tip (fixed directions in space), applied in equal load steps.
+struct LoadSpec {
+  Eigen::Vector3d tip_force_N = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tip_moment_N_mm = Eigen::Vector3d::Zero();
+  int steps = 1;
+};
+
+/// Newton's tolerances and the step-cutting limits.
+struct SolverSpec {
+  double residual_tolerance = 1e-10;  ///< relative: |residual| / |load scale|
+  int max_iterations = 30;            ///< Newton iterations per load step before a cut
+  int max_step_cuts = 12;             ///< halvings of one load increment before giving up
+};
+
+/// A whole static beam scene.
+struct BeamScene {
+  std::string title;        ///< free text, optional
+  std::string source_name;  ///< the file it came from, or "<built-in>"
+  ImplantSpec implant;
+  BaseSpec base;
+  LoadSpec load;
+  SolverSpec solver;
+};
+
+/// A scene the parser refused: says the file, line, column and key.
+class SceneError : public std::runtime_error {
+ public:
+  SceneError(std::string file, int line, int column, std::string key, const std::string& what);
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }  ///< 1-based; 0 when unknown
+  int column() const { return column_; }
+  const std::string& key() const { return key_; }  ///< dotted path, e.g. "implant.sections[0].length_mm"
+
+ private:
+  std::string file_;
+  int line_;
+  int column_;
+  std::string key_;
+};
+
+/// Parses and validates a scene file; throws SceneError.
+BeamScene parse_scene_file(const std::string& path);
+/// Parses and validates scene text; `source_name` is used in messages.
+BeamScene parse_scene_text(const std::string& text, const std::string& source_name);
+/// The resolved scene as TOML, every key explicit; parsing it gives the same scene back.
+std::string to_toml(const BeamScene& scene);
+/// The built-in example scene (a tapered implant bent by a tip load), as TOML text.
+const std::string& default_scene_toml();
+
+/// Total implant length in mm.
+double implant_length_mm(const ImplantSpec& implant);
+
+}  // namespace cisim

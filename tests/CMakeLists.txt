@@ -1,0 +1,17 @@
+include(Catch)
+# Tests read ../shared beside the clone; CI=true makes a missing file a failure.
+add_executable(cisim_tests
+  kernels/test_beam_element.cpp
+  kernels/test_block_tridiagonal.cpp
+  engine/scene/test_scene_toml.cpp
+  engine/beam/test_static_solver.cpp
+  studies/io/test_h5_file.cpp
+  validation/test_beam_validation.cpp
+  studies/test_cli.cpp
+)
+target_link_libraries(cisim_tests PRIVATE cisim_io cisim_engine cisim_kernels Catch2::Catch2WithMain)
+target_compile_definitions(cisim_tests PRIVATE
+  CISIM_EXE="$<TARGET_FILE:cisim>"
+  CISIM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+add_dependencies(cisim_tests cisim)
+catch_discover_tests(cisim_tests)
