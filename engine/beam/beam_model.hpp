@@ -4,10 +4,12 @@
 /// and the rest configuration, built once from the scene and shared by every run.
 
 #include "engine/scene/scene.hpp"
+#include "kernels/beam_element.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <array>
 #include <vector>
 
 namespace cisim {
@@ -27,12 +29,15 @@ struct BeamElements {
   std::vector<double> shear_stiffness_N;        ///< kappa G A, same in both directions (round section)
   std::vector<double> torsion_stiffness_N_mm2;  ///< G J
   std::vector<double> bending_stiffness_N_mm2;  ///< E I, same about d2 and d3
-  std::vector<Eigen::Vector3d> rest_force_strain;      ///< Gamma0 (material frame), 1
-  std::vector<Eigen::Vector3d> rest_curvature_1_mm;    ///< kappa0 (material frame)
+  std::array<std::vector<double>, 3> rest_force_strain;    ///< Gamma0 (material frame), 1
+  std::array<std::vector<double>, 3> rest_curvature_1_mm;  ///< kappa0 (material frame)
   std::vector<double> diameter_mm;              ///< at the element's midpoint
   std::vector<double> mass_kg;                  ///< rho A L0, for later dynamics
   int count() const { return static_cast<int>(rest_length_mm.size()); }
 };
+
+/// The kernels' view of the element tables.
+kernels::BeamSectionsView sections_view(const BeamElements& elements);
 
 /// The read-only beam model.
 struct BeamModel {

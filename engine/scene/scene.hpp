@@ -49,6 +49,9 @@ struct LoadSpec {
 /// Newton's tolerances and the step-cutting limits.
 struct SolverSpec {
   double residual_tolerance = 1e-10;  ///< relative: |residual| / |load scale|
+  double increment_tolerance = 1e-12; ///< Newton also stops when an update moves less than this
+                                      ///< (relative to the length, or in rad) and the residual is
+                                      ///< below sqrt(residual_tolerance): the rounding floor
   int max_iterations = 30;            ///< Newton iterations per load step before a cut
   int max_step_cuts = 12;             ///< halvings of one load increment before giving up
 };

@@ -1,0 +1,780 @@
+/// @file scene_toml.cpp
+/// @brief Reads scene files (TOML) into a validated BeamScene, and writes a scene back as TOML.
+///
+/// Each table is described by a list of key specs (stem, kind, dimension, default, limits).
+/// One generic reader checks a TOML table against such a list: it refuses unknown keys and
+/// unknown units, converts units to the engine's (mm, N, N*mm, MPa, kg/m^3, 1/mm), checks
+/// types and limits, and fills in defaults. The per-table code then only copies the values
+/// into the scene structs and does the checks that involve several keys. A new table
+/// ([cochlea], [contact], ...) needs a spec list and one small read_* function.
+
+#include "engine/scene/scene.hpp"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <climits>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <span>
+#include <sstream>
+#include <string_view>
+#include <variant>
+
+namespace cisim {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Errors
+// ---------------------------------------------------------------------------------------------
+
+/// Formats "file:line:column: key: reason", leaving out what is unknown.
+std::string format_error(const std::string& file, int line, int column, const std::string& key,
+                         const std::string& reason) {
+  std::string out = file;
+  if (line > 0) out += fmt::format(":{}:{}", line, column);
+  out += ": ";
+  if (!key.empty()) out += key + ": ";
+  return out + reason;
+}
+
+/// Where the text being parsed came from; carried through the reader for error messages.
+struct Source {
+  std::string name;
+};
+
+/// Throws SceneError at a TOML source position.
+[[noreturn]] void fail(const Source& src, const toml::source_position& at, const std::string& key,
+                       const std::string& reason) {
+  throw SceneError(src.name, static_cast<int>(at.line), static_cast<int>(at.column), key, reason);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Units
+// ---------------------------------------------------------------------------------------------
+
+/// The physical quantity a key holds; decides which unit suffixes it accepts.
+enum class Dimension { None, Length, Force, Moment, Modulus, Density, Curvature };
+
+/// One accepted unit suffix: the key ends in "_<suffix>", and value * factor is in engine units.
+struct Unit {
+  std::string_view suffix;
+  double factor;
+  std::string_view display;  ///< how the unit reads in messages
+};
+
+/// The accepted units of a dimension; the first one is the canonical (engine) unit.
+std::span<const Unit> units_of(Dimension dim) {
+  static constexpr std::array<Unit, 3> length{
+      {{"mm", 1.0, "mm"}, {"um", 1e-3, "um"}, {"m", 1e3, "m"}}};
+  static constexpr std::array<Unit, 2> force{{{"N", 1.0, "N"}, {"mN", 1e-3, "mN"}}};
+  static constexpr std::array<Unit, 3> moment{
+      {{"N_mm", 1.0, "N*mm"}, {"mN_mm", 1e-3, "mN*mm"}, {"N_m", 1e3, "N*m"}}};
+  static constexpr std::array<Unit, 4> modulus{
+      {{"MPa", 1.0, "MPa"}, {"kPa", 1e-3, "kPa"}, {"GPa", 1e3, "GPa"}, {"Pa", 1e-6, "Pa"}}};
+  static constexpr std::array<Unit, 2> density{
+      {{"kg_m3", 1.0, "kg/m^3"}, {"g_cm3", 1e3, "g/cm^3"}}};
+  static constexpr std::array<Unit, 2> curvature{{{"1_mm", 1.0, "1/mm"}, {"1_m", 1e-3, "1/m"}}};
+  switch (dim) {
+    case Dimension::Length: return length;
+    case Dimension::Force: return force;
+    case Dimension::Moment: return moment;
+    case Dimension::Modulus: return modulus;
+    case Dimension::Density: return density;
+    case Dimension::Curvature: return curvature;
+    case Dimension::None: break;
+  }
+  return {};
+}
+
+/// The key name for a stem in a unit, e.g. ("length", mm) -> "length_mm".
+std::string spelled(std::string_view stem, const Unit& unit) {
+  return fmt::format("{}_{}", stem, unit.suffix);
+}
+
+/// "length_mm, length_um or length_m": every accepted spelling of a dimensioned stem.
+std::string spellings_list(std::string_view stem, Dimension dim) {
+  const auto units = units_of(dim);
+  std::string out;
+  for (std::size_t i = 0; i < units.size(); ++i) {
+    if (i > 0) out += (i + 1 == units.size()) ? " or " : ", ";
+    out += spelled(stem, units[i]);
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Key specs
+// ---------------------------------------------------------------------------------------------
+
+/// What TOML value a key takes.
+enum class Kind { Number, Integer, Vector3, Text, Table, TableArray };
+
+/// Whether a key must be given.
+enum class Presence {
+  Required,  ///< missing is an error
+  Default,   ///< missing takes KeySpec::fallback
+  Optional,  ///< missing leaves no value; the table's reader decides
+};
+
+using Vec3 = std::array<double, 3>;
+/// A resolved value in engine units (Table kinds carry no value, only the node).
+using Value = std::variant<std::monostate, double, std::int64_t, Vec3, std::string>;
+
+/// A limit on a number, in engine units; inactive limits check nothing.
+struct Limit {
+  bool active = false;
+  double value = 0.0;
+  bool strict = false;
+};
+constexpr Limit no_limit{};
+/// x > v
+constexpr Limit above(double v) { return {true, v, true}; }
+/// x >= v
+constexpr Limit at_least(double v) { return {true, v, false}; }
+/// x < v
+constexpr Limit below(double v) { return {true, v, true}; }
+/// x <= v
+constexpr Limit at_most(double v) { return {true, v, false}; }
+
+/// One key of a table: its name stem, what it holds, and what values it accepts.
+struct KeySpec {
+  std::string_view stem;  ///< the key without its unit suffix
+  Kind kind;
+  Dimension dim = Dimension::None;
+  Presence presence = Presence::Required;
+  Value fallback = {};
+  Limit low = no_limit;
+  Limit high = no_limit;
+};
+
+/// Integers land in C++ ints: cap them there unless a spec sets a tighter limit.
+constexpr Limit int_cap = at_most(static_cast<double>(INT_MAX));
+
+/// The top level of a scene file.
+const std::vector<KeySpec>& root_specs() {
+  static const std::vector<KeySpec> specs{
+      {"title", Kind::Text, Dimension::None, Presence::Default, std::string{}},
+      {"implant", Kind::Table, Dimension::None, Presence::Required},
+      {"base", Kind::Table, Dimension::None, Presence::Optional},
+      {"load", Kind::Table, Dimension::None, Presence::Optional},
+      {"solver", Kind::Table, Dimension::None, Presence::Optional},
+  };
+  return specs;
+}
+
+/// [implant]
+const std::vector<KeySpec>& implant_specs() {
+  static const std::vector<KeySpec> specs{
+      {"elements", Kind::Integer, Dimension::None, Presence::Required, {}, at_least(1),
+       at_most(100000)},
+      {"sections", Kind::TableArray, Dimension::None, Presence::Required},
+  };
+  return specs;
+}
+
+/// [[implant.sections]]
+const std::vector<KeySpec>& section_specs() {
+  static const std::vector<KeySpec> specs{
+      {"length", Kind::Number, Dimension::Length, Presence::Required, {}, above(0)},
+      {"diameter_start", Kind::Number, Dimension::Length, Presence::Required, {}, above(0)},
+      // Missing means untapered: the reader copies diameter_start.
+      {"diameter_end", Kind::Number, Dimension::Length, Presence::Optional, {}, above(0)},
+      {"youngs_modulus", Kind::Number, Dimension::Modulus, Presence::Required, {}, above(0)},
+      // Strict bounds: nu = 0.5 makes the bulk modulus infinite, nu = -1 makes G infinite.
+      {"poisson_ratio", Kind::Number, Dimension::None, Presence::Required, {}, above(-1),
+       below(0.5)},
+      {"density", Kind::Number, Dimension::Density, Presence::Default, 1100.0, at_least(0)},
+      {"rest_curvature", Kind::Vector3, Dimension::Curvature, Presence::Default, Vec3{0, 0, 0}},
+  };
+  return specs;
+}
+
+/// [base]
+const std::vector<KeySpec>& base_specs() {
+  static const std::vector<KeySpec> specs{
+      {"position", Kind::Vector3, Dimension::Length, Presence::Default, Vec3{0, 0, 0}},
+      {"axis", Kind::Vector3, Dimension::None, Presence::Default, Vec3{1, 0, 0}},
+      {"normal", Kind::Vector3, Dimension::None, Presence::Default, Vec3{0, 1, 0}},
+  };
+  return specs;
+}
+
+/// [load]
+const std::vector<KeySpec>& load_specs() {
+  static const std::vector<KeySpec> specs{
+      {"tip_force", Kind::Vector3, Dimension::Force, Presence::Default, Vec3{0, 0, 0}},
+      {"tip_moment", Kind::Vector3, Dimension::Moment, Presence::Default, Vec3{0, 0, 0}},
+      {"steps", Kind::Integer, Dimension::None, Presence::Default, std::int64_t{1}, at_least(1),
+       int_cap},
+  };
+  return specs;
+}
+
+/// [solver]
+const std::vector<KeySpec>& solver_specs() {
+  static const std::vector<KeySpec> specs{
+      {"residual_tolerance", Kind::Number, Dimension::None, Presence::Default, 1e-10, above(0),
+       below(1)},
+      {"increment_tolerance", Kind::Number, Dimension::None, Presence::Default, 1e-12, above(0),
+       below(1)},
+      {"max_iterations", Kind::Integer, Dimension::None, Presence::Default, std::int64_t{30},
+       at_least(1), int_cap},
+      {"max_step_cuts", Kind::Integer, Dimension::None, Presence::Default, std::int64_t{12},
+       at_least(0), int_cap},
+  };
+  return specs;
+}
+
+/// The key name a spec is known by in messages: with its canonical unit, if it has one.
+std::string canonical_name(const KeySpec& spec) {
+  const auto units = units_of(spec.dim);
+  return units.empty() ? std::string(spec.stem) : spelled(spec.stem, units.front());
+}
+
+/// "a.b" from a table path and a key (the root's path is empty).
+std::string join(const std::string& path, std::string_view key) {
+  return path.empty() ? std::string(key) : fmt::format("{}.{}", path, key);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Matching key names against specs
+// ---------------------------------------------------------------------------------------------
+
+/// A key name recognised as a spec in one of its units.
+struct Match {
+  const KeySpec* spec = nullptr;
+  const Unit* unit = nullptr;  ///< null for dimensionless keys
+};
+
+/// Finds the spec (and unit) a key spells exactly, if any.
+std::optional<Match> match_key(std::string_view key, std::span<const KeySpec> specs) {
+  for (const KeySpec& spec : specs) {
+    if (spec.dim == Dimension::None) {
+      if (key == spec.stem) return Match{&spec, nullptr};
+      continue;
+    }
+    for (const Unit& unit : units_of(spec.dim))
+      if (key == spelled(spec.stem, unit)) return Match{&spec, &unit};
+  }
+  return std::nullopt;
+}
+
+/// The dimensioned spec whose stem starts the key (e.g. "length" for "length_cm"), longest first.
+const KeySpec* stem_with_wrong_unit(std::string_view key, std::span<const KeySpec> specs) {
+  const KeySpec* best = nullptr;
+  for (const KeySpec& spec : specs) {
+    if (spec.dim == Dimension::None) continue;
+    const bool bare = key == spec.stem;
+    const bool prefixed = key.size() > spec.stem.size() && key.starts_with(spec.stem) &&
+                          key[spec.stem.size()] == '_';
+    if ((bare || prefixed) && (!best || spec.stem.size() > best->stem.size())) best = &spec;
+  }
+  return best;
+}
+
+/// Levenshtein distance: how many one-character edits turn a into b.
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above_cell = row[j];
+      const std::size_t substitute = diagonal + (a[i - 1] == b[j - 1] ? 0 : 1);
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, substitute});
+      diagonal = above_cell;
+    }
+  }
+  return row[b.size()];
+}
+
+/// The accepted key name closest to `key`, if one is within two edits (a typo, not another key).
+std::optional<std::string> suggest(std::string_view key, std::span<const KeySpec> specs) {
+  std::optional<std::string> best;
+  std::size_t best_distance = 3;
+  auto consider = [&](const std::string& name) {
+    const std::size_t d = edit_distance(key, name);
+    if (d < best_distance) {
+      best_distance = d;
+      best = name;
+    }
+  };
+  for (const KeySpec& spec : specs) {
+    if (spec.dim == Dimension::None) {
+      consider(std::string(spec.stem));
+      continue;
+    }
+    for (const Unit& unit : units_of(spec.dim)) consider(spelled(spec.stem, unit));
+  }
+  return best;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading values
+// ---------------------------------------------------------------------------------------------
+
+/// The TOML type of a node, as a user would call it.
+std::string_view type_name(const toml::node& node) {
+  switch (node.type()) {
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a floating-point number";
+    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::date: return "a date";
+    case toml::node_type::time: return "a time";
+    case toml::node_type::date_time: return "a date-time";
+    case toml::node_type::none: break;
+  }
+  return "nothing";
+}
+
+/// Everything the reader needs to say where a value is.
+struct Site {
+  const Source& src;
+  toml::source_position at;
+  std::string key;  ///< dotted path as written in the file
+};
+
+/// Reads a number (an integer is fine), refusing NaN and infinity; returns it as written.
+double read_number(const toml::node& node, const Site& site, std::string_view what = "") {
+  double x = 0.0;
+  if (const auto* f = node.as_floating_point()) {
+    x = f->get();
+  } else if (const auto* i = node.as_integer()) {
+    x = static_cast<double>(i->get());
+  } else {
+    fail(site.src, site.at, site.key, fmt::format("{}must be a number, got {}", what, type_name(node)));
+  }
+  if (!std::isfinite(x))
+    fail(site.src, site.at, site.key, fmt::format("{}must be a finite number, got {}", what, x));
+  return x;
+}
+
+/// Reads an array of exactly three finite numbers; returns it as written.
+Vec3 read_vector3(const toml::node& node, const Site& site) {
+  const auto* array = node.as_array();
+  if (!array)
+    fail(site.src, site.at, site.key,
+         fmt::format("must be an array of 3 numbers, got {}", type_name(node)));
+  if (array->size() != 3)
+    fail(site.src, site.at, site.key,
+         fmt::format("must be an array of 3 numbers, got {} element{}", array->size(),
+                     array->size() == 1 ? "" : "s"));
+  Vec3 v{};
+  for (std::size_t i = 0; i < 3; ++i)
+    v[i] = read_number(*array->get(i), site, fmt::format("element {} ", i));
+  return v;
+}
+
+/// "> 0 mm", ">= 1 and <= 100000": the accepted range of a spec, in the unit the user wrote.
+std::string describe_range(const KeySpec& spec, const Unit* unit) {
+  const double factor = unit ? unit->factor : 1.0;
+  const std::string unit_text = unit ? fmt::format(" {}", unit->display) : "";
+  auto part = [&](const Limit& limit, std::string_view strict_op, std::string_view loose_op) {
+    return fmt::format("{} {}{}", limit.strict ? strict_op : loose_op, limit.value / factor,
+                       unit_text);
+  };
+  std::string out;
+  if (spec.low.active) out = part(spec.low, ">", ">=");
+  if (spec.high.active) out += (out.empty() ? "" : " and ") + part(spec.high, "<", "<=");
+  return out;
+}
+
+/// Whether x (engine units) lies within the spec's limits.
+bool within(const KeySpec& spec, double x) {
+  if (spec.low.active && (spec.low.strict ? !(x > spec.low.value) : !(x >= spec.low.value)))
+    return false;
+  if (spec.high.active && (spec.high.strict ? !(x < spec.high.value) : !(x <= spec.high.value)))
+    return false;
+  return true;
+}
+
+/// Checks a scalar against the spec's limits; `written` is the value as the user gave it.
+void check_range(const KeySpec& spec, const Unit* unit, double converted, double written,
+                 const Site& site) {
+  if (!within(spec, converted))
+    fail(site.src, site.at, site.key,
+         fmt::format("must be {}, got {}", describe_range(spec, unit), written));
+}
+
+/// Reads one value of a spec and converts it to engine units.
+Value read_value(const toml::node& node, const KeySpec& spec, const Unit* unit, const Site& site) {
+  const double factor = unit ? unit->factor : 1.0;
+  switch (spec.kind) {
+    case Kind::Number: {
+      const double written = read_number(node, site);
+      const double x = written * factor;
+      check_range(spec, unit, x, written, site);
+      return x;
+    }
+    case Kind::Integer: {
+      const auto* i = node.as_integer();
+      if (!i) {
+        std::string got(type_name(node));
+        if (const auto* f = node.as_floating_point()) got += fmt::format(" ({})", f->get());
+        fail(site.src, site.at, site.key, fmt::format("must be an integer, got {}", got));
+      }
+      const std::int64_t n = i->get();
+      check_range(spec, unit, static_cast<double>(n), static_cast<double>(n), site);
+      return n;
+    }
+    case Kind::Vector3: {
+      Vec3 v = read_vector3(node, site);
+      for (double& x : v) x *= factor;
+      return v;
+    }
+    case Kind::Text: {
+      const auto* s = node.as_string();
+      if (!s) fail(site.src, site.at, site.key, fmt::format("must be a string, got {}", type_name(node)));
+      return s->get();
+    }
+    case Kind::Table:
+      if (!node.is_table())
+        fail(site.src, site.at, site.key, fmt::format("must be a table, got {}", type_name(node)));
+      return {};
+    case Kind::TableArray: {
+      const auto* array = node.as_array();
+      if (!array || !array->is_array_of_tables()) {
+        if (array && array->empty())
+          fail(site.src, site.at, site.key,
+               fmt::format("must have at least one entry [[{}]]", site.key));
+        fail(site.src, site.at, site.key,
+             fmt::format("must be an array of tables ([[{}]]), got {}", site.key,
+                         array ? "an array of other values" : type_name(node)));
+      }
+      return {};
+    }
+  }
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading a whole table against its specs
+// ---------------------------------------------------------------------------------------------
+
+/// One resolved key of a table.
+struct Field {
+  Value value;                         ///< engine units; empty for tables and absent optionals
+  const toml::node* node = nullptr;    ///< the TOML node, null when defaulted
+  toml::source_position at;            ///< the key's position, or the table's when defaulted
+  std::string key;                     ///< dotted path, as written (or canonical when defaulted)
+};
+
+/// The resolved keys of one table, by stem; every spec has an entry.
+class Fields {
+ public:
+  Field& operator[](std::string_view stem) { return by_stem_[stem]; }
+  const Field& at(std::string_view stem) const { return by_stem_.at(stem); }
+  bool has(std::string_view stem) const { return at(stem).node || !holds_nothing(stem); }
+  double number(std::string_view stem) const { return std::get<double>(at(stem).value); }
+  int integer(std::string_view stem) const {
+    return static_cast<int>(std::get<std::int64_t>(at(stem).value));
+  }
+  Eigen::Vector3d vector(std::string_view stem) const {
+    const Vec3& v = std::get<Vec3>(at(stem).value);
+    return {v[0], v[1], v[2]};
+  }
+  const std::string& text(std::string_view stem) const {
+    return std::get<std::string>(at(stem).value);
+  }
+  /// The sub-table under a Table key, or null when it was not given.
+  const toml::table* table(std::string_view stem) const {
+    const toml::node* n = at(stem).node;
+    return n ? n->as_table() : nullptr;
+  }
+  /// The array under a TableArray key (always given: such keys are required).
+  const toml::array& array(std::string_view stem) const { return *at(stem).node->as_array(); }
+
+ private:
+  bool holds_nothing(std::string_view stem) const {
+    return std::holds_alternative<std::monostate>(at(stem).value);
+  }
+  std::map<std::string_view, Field> by_stem_;
+};
+
+/// Checks a TOML table against its specs and resolves every key (unit conversion, defaults).
+Fields read_fields(const toml::table& table, std::span<const KeySpec> specs,
+                   const std::string& path, const Source& src) {
+  Fields fields;
+  for (auto&& [key, node] : table) {
+    const std::string dotted = join(path, key.str());
+    const Site site{src, key.source().begin, dotted};
+    const auto match = match_key(key.str(), specs);
+    if (!match) {
+      if (const KeySpec* spec = stem_with_wrong_unit(key.str(), specs)) {
+        const std::string_view given =
+            key.str().size() > spec->stem.size() ? key.str().substr(spec->stem.size() + 1) : "";
+        fail(src, site.at, dotted,
+             fmt::format("wrong unit {}: give it as {}",
+                         given.empty() ? std::string("(none given)") : fmt::format("'{}'", given),
+                         spellings_list(spec->stem, spec->dim)));
+      }
+      std::string reason = "unknown key";
+      if (const auto hint = suggest(key.str(), specs))
+        reason += fmt::format("; did you mean '{}'?", *hint);
+      fail(src, site.at, dotted, reason);
+    }
+    Field& field = fields[match->spec->stem];
+    if (field.node)  // the same quantity in two units (TOML itself refuses the same key twice)
+      fail(src, site.at, dotted,
+           fmt::format("given twice: also as '{}' on line {}", field.key.substr(field.key.rfind('.') + 1),
+                       field.at.line));
+    field = Field{read_value(node, *match->spec, match->unit, site), &node, site.at, dotted};
+  }
+  // Keys not given: defaults, or an error pointing at the table that lacks them.
+  for (const KeySpec& spec : specs) {
+    Field& field = fields[spec.stem];
+    if (field.node) continue;
+    field.at = table.source().begin;
+    field.key = join(path, canonical_name(spec));
+    if (spec.presence == Presence::Required)
+      fail(src, field.at, field.key, "missing required key");
+    if (spec.presence == Presence::Default) field.value = spec.fallback;
+  }
+  return fields;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Per-table readers
+// ---------------------------------------------------------------------------------------------
+
+/// Relative tolerance below which a direction counts as already unit / already orthogonal.
+/// Skipping the arithmetic then keeps a printed-and-reparsed scene bit-identical: re-normalising
+/// a unit vector can move its last bits.
+constexpr double already_exact = 1e-14;
+
+/// Scales v to unit length unless it already is (to rounding).
+Eigen::Vector3d normalised(const Eigen::Vector3d& v) {
+  const double n = v.stableNorm();
+  return std::abs(n - 1.0) <= already_exact ? v : Eigen::Vector3d(v / n);
+}
+
+/// Fills one section from its table.
+SectionSpec read_section(const toml::table& table, const std::string& path, const Source& src) {
+  const Fields f = read_fields(table, section_specs(), path, src);
+  SectionSpec s;
+  s.length_mm = f.number("length");
+  s.diameter_start_mm = f.number("diameter_start");
+  s.diameter_end_mm = f.has("diameter_end") ? f.number("diameter_end") : s.diameter_start_mm;
+  s.youngs_modulus_MPa = f.number("youngs_modulus");
+  s.poisson_ratio = f.number("poisson_ratio");
+  s.density_kg_m3 = f.number("density");
+  s.rest_curvature_1_mm = f.vector("rest_curvature");
+  return s;
+}
+
+/// Fills the implant and its sections from [implant].
+ImplantSpec read_implant(const toml::table& table, const Source& src) {
+  const Fields f = read_fields(table, implant_specs(), "implant", src);
+  ImplantSpec implant;
+  implant.elements = f.integer("elements");
+  const toml::array& sections = f.array("sections");
+  for (std::size_t i = 0; i < sections.size(); ++i)
+    implant.sections.push_back(read_section(*sections.get(i)->as_table(),
+                                            fmt::format("implant.sections[{}]", i), src));
+  return implant;
+}
+
+/// Fills the base pose from [base]: a unit axis and a unit normal orthogonal to it.
+BaseSpec read_base(const toml::table& table, const Source& src) {
+  const Fields f = read_fields(table, base_specs(), "base", src);
+  BaseSpec base;
+  base.position_mm = f.vector("position");
+
+  const Field& axis_field = f.at("axis");
+  const Eigen::Vector3d axis = f.vector("axis");
+  if (!(axis.stableNorm() > 0.0)) fail(src, axis_field.at, axis_field.key, "must not be zero");
+  base.axis = normalised(axis);
+
+  const Field& normal_field = f.at("normal");
+  const Eigen::Vector3d normal = f.vector("normal");
+  if (!(normal.stableNorm() > 0.0)) fail(src, normal_field.at, normal_field.key, "must not be zero");
+  // Gram-Schmidt, done twice: one pass leaves a residual along the axis of about eps / sin(angle),
+  // the second removes it, so a reparsed normal is already orthogonal and stays untouched.
+  Eigen::Vector3d n = normalised(normal);
+  for (int pass = 0; pass < 2; ++pass) {
+    const double along = n.dot(base.axis);
+    if (std::abs(along) > already_exact * n.stableNorm()) n -= along * base.axis;
+  }
+  // Below ~1e-6 rad from the axis the normal's direction is mostly rounding noise.
+  if (!(n.stableNorm() > 1e-6))
+    fail(src, normal_field.at, normal_field.key,
+         fmt::format("must not be parallel to axis [{}, {}, {}]", axis[0], axis[1], axis[2]));
+  base.normal = normalised(n);
+  return base;
+}
+
+/// Fills the tip loads from [load].
+LoadSpec read_load(const toml::table& table, const Source& src) {
+  const Fields f = read_fields(table, load_specs(), "load", src);
+  LoadSpec load;
+  load.tip_force_N = f.vector("tip_force");
+  load.tip_moment_N_mm = f.vector("tip_moment");
+  load.steps = f.integer("steps");
+  return load;
+}
+
+/// Fills the solver settings from [solver].
+SolverSpec read_solver(const toml::table& table, const Source& src) {
+  const Fields f = read_fields(table, solver_specs(), "solver", src);
+  SolverSpec solver;
+  solver.residual_tolerance = f.number("residual_tolerance");
+  solver.increment_tolerance = f.number("increment_tolerance");
+  solver.max_iterations = f.integer("max_iterations");
+  solver.max_step_cuts = f.integer("max_step_cuts");
+  return solver;
+}
+
+/// An optional table, or an empty one (all defaults) positioned at its parent.
+const toml::table& table_or_empty(const toml::table* given) {
+  static const toml::table empty;
+  return given ? *given : empty;
+}
+
+/// Builds the scene from a parsed TOML document.
+BeamScene read_scene(const toml::table& root, const Source& src) {
+  const Fields f = read_fields(root, root_specs(), "", src);
+  BeamScene scene;
+  scene.title = f.text("title");
+  scene.source_name = src.name;
+  scene.implant = read_implant(*f.table("implant"), src);
+  scene.base = read_base(table_or_empty(f.table("base")), src);
+  scene.load = read_load(table_or_empty(f.table("load")), src);
+  scene.solver = read_solver(table_or_empty(f.table("solver")), src);
+  return scene;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Printing
+// ---------------------------------------------------------------------------------------------
+
+/// A double as a TOML float that parses back to the same bits ("25" becomes "25.0").
+std::string toml_float(double x) {
+  std::string s = fmt::format("{:.17g}", x);
+  // Without a '.' or exponent TOML reads an integer, which would lose the sign of -0.0.
+  if (s.find_first_of(".e") == std::string::npos) s += ".0";
+  return s;
+}
+
+/// "[x, y, z]" with each component as a round-tripping float.
+std::string toml_vector(const Eigen::Vector3d& v) {
+  return fmt::format("[{}, {}, {}]", toml_float(v[0]), toml_float(v[1]), toml_float(v[2]));
+}
+
+/// A TOML basic string: quotes, backslashes and control characters escaped.
+std::string toml_string(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+          out += fmt::format("\\u{:04X}", static_cast<unsigned char>(c));
+        else
+          out += c;
+    }
+  }
+  return out + "\"";
+}
+
+/// The source name made safe for a one-line comment.
+std::string comment_safe(std::string_view text) {
+  std::string out(text);
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  return out;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Public API
+// ---------------------------------------------------------------------------------------------
+
+SceneError::SceneError(std::string file, int line, int column, std::string key,
+                       const std::string& what)
+    : std::runtime_error(format_error(file, line, column, key, what)),
+      file_(std::move(file)),
+      line_(line),
+      column_(column),
+      key_(std::move(key)) {}
+
+BeamScene parse_scene_text(const std::string& text, const std::string& source_name) {
+  const Source src{source_name};
+  // Passed as string_views: toml::parse is ambiguous for other string types.
+  const std::string_view doc = text;
+  const std::string_view name = source_name;
+  toml::table root;
+  try {
+    root = toml::parse(doc, name);
+  } catch (const toml::parse_error& e) {
+    fail(src, e.source().begin, "", fmt::format("TOML syntax error: {}", e.description()));
+  }
+  return read_scene(root, src);
+}
+
+BeamScene parse_scene_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw SceneError(path, 0, 0, "", "file not found");
+  if (fs::is_directory(path, ec)) throw SceneError(path, 0, 0, "", "is a directory, not a scene file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneError(path, 0, 0, "", fmt::format("cannot open: {}", std::strerror(errno)));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw SceneError(path, 0, 0, "", "cannot read the file");
+  return parse_scene_text(text.str(), path);
+}
+
+std::string to_toml(const BeamScene& scene) {
+  std::string out = fmt::format("# cisim resolved scene (source: {})\n", comment_safe(scene.source_name));
+  out += fmt::format("title = {}\n\n", toml_string(scene.title));
+
+  out += fmt::format("[implant]\nelements = {}\n", scene.implant.elements);
+  for (const SectionSpec& s : scene.implant.sections) {
+    out += "\n[[implant.sections]]\n";
+    out += fmt::format("length_mm = {}\n", toml_float(s.length_mm));
+    out += fmt::format("diameter_start_mm = {}\n", toml_float(s.diameter_start_mm));
+    out += fmt::format("diameter_end_mm = {}\n", toml_float(s.diameter_end_mm));
+    out += fmt::format("youngs_modulus_MPa = {}\n", toml_float(s.youngs_modulus_MPa));
+    out += fmt::format("poisson_ratio = {}\n", toml_float(s.poisson_ratio));
+    out += fmt::format("density_kg_m3 = {}\n", toml_float(s.density_kg_m3));
+    out += fmt::format("rest_curvature_1_mm = {}\n", toml_vector(s.rest_curvature_1_mm));
+  }
+
+  out += "\n[base]\n";
+  out += fmt::format("position_mm = {}\n", toml_vector(scene.base.position_mm));
+  out += fmt::format("axis = {}\n", toml_vector(scene.base.axis));
+  out += fmt::format("normal = {}\n", toml_vector(scene.base.normal));
+
+  out += "\n[load]\n";
+  out += fmt::format("tip_force_N = {}\n", toml_vector(scene.load.tip_force_N));
+  out += fmt::format("tip_moment_N_mm = {}\n", toml_vector(scene.load.tip_moment_N_mm));
+  out += fmt::format("steps = {}\n", scene.load.steps);
+
+  out += "\n[solver]\n";
+  out += fmt::format("residual_tolerance = {}\n", toml_float(scene.solver.residual_tolerance));
+  out += fmt::format("increment_tolerance = {}\n", toml_float(scene.solver.increment_tolerance));
+  out += fmt::format("max_iterations = {}\n", scene.solver.max_iterations);
+  out += fmt::format("max_step_cuts = {}\n", scene.solver.max_step_cuts);
+  return out;
+}
+
+}  // namespace cisim

@@ -1,0 +1,110 @@
+/// @file main.cpp
+/// @brief The `cisim` command line: `cisim run [scene.toml] [-o out.h5]`.
+
+#include "engine/beam/beam_model.hpp"
+#include "engine/beam/static_solver.hpp"
+#include "engine/scene/scene.hpp"
+#include "kernels/beam_element.hpp"
+#include "studies/io/h5_file.hpp"
+#include "studies/io/static_output.hpp"
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <iostream>
+
+namespace {
+
+// Exit codes a script can tell apart.
+constexpr int kExitBadInput = 2;     // the scene was refused; nothing written
+constexpr int kExitNotConverged = 3; // the solve failed numerically; the output records why
+constexpr int kExitOutputError = 4;  // the output could not be written
+
+/// Version, compiler, flags and SIMD width, stored with every output.
+std::string build_info() {
+  return fmt::format("cisim {} (g++ {}.{}, {}, SIMD {} x {} doubles)", CISIM_VERSION, __GNUC__, __GNUC_MINOR__,
+                     CISIM_ISA_FLAGS, cisim::kernels::simd_arch_name(), cisim::kernels::simd_lane_count());
+}
+
+/// The output path: as given, or the scene's name with .h5 in the working directory.
+std::string output_path(const std::string& given, const std::string& scene_path) {
+  if (!given.empty()) return given;
+  if (scene_path.empty()) return "cisim_default.h5";
+  return std::filesystem::path(scene_path).stem().string() + ".h5";
+}
+
+int run_static(const std::string& scene_path, const std::string& out_given) {
+  cisim::BeamScene scene;
+  try {
+    scene = scene_path.empty() ? cisim::parse_scene_text(cisim::default_scene_toml(), "<built-in>")
+                               : cisim::parse_scene_file(scene_path);
+  } catch (const cisim::SceneError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
+  }
+  const std::string out = output_path(out_given, scene_path);
+  cisim::BeamModel model;
+  try {
+    model = cisim::build_beam_model(scene.implant, scene.base);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("{}: {}", scene.source_name, e.what());
+    return kExitBadInput;
+  }
+  spdlog::info("scene {}: {}", scene.source_name, scene.title.empty() ? "(untitled)" : scene.title);
+  spdlog::info("implant {:.3f} mm, {} elements; tip force [{:.4g}, {:.4g}, {:.4g}] N, tip moment [{:.4g}, {:.4g}, {:.4g}] N*mm, {} load steps",
+               model.length_mm, model.elements.count(), scene.load.tip_force_N.x(), scene.load.tip_force_N.y(),
+               scene.load.tip_force_N.z(), scene.load.tip_moment_N_mm.x(), scene.load.tip_moment_N_mm.y(),
+               scene.load.tip_moment_N_mm.z(), scene.load.steps);
+
+  const cisim::StaticResult result = cisim::solve_static(model, scene.load, scene.solver);
+  for (const auto& s : result.steps) {
+    spdlog::info("  load {:6.2f} %  tip [{:9.4f}, {:9.4f}, {:9.4f}] mm  {} Newton iterations, residual {:.2e}{}",
+                 100.0 * s.load_factor, s.tip_position_mm.x(), s.tip_position_mm.y(), s.tip_position_mm.z(),
+                 s.newton_iterations, s.final_residual,
+                 s.cuts_before > 0 ? fmt::format(" (after {} step cuts)", s.cuts_before) : "");
+  }
+  try {
+    cisim::write_static_result(out, scene, result, cisim::to_toml(scene), build_info());
+  } catch (const std::exception& e) {
+    spdlog::error("writing {}: {}", out, e.what());
+    return kExitOutputError;
+  }
+  if (!result.converged) {
+    spdlog::error("not converged: {} (recorded in {})", result.failure_reason, out);
+    return kExitNotConverged;
+  }
+  const auto& f = result.base_reaction_force_N;
+  const auto& m = result.base_reaction_moment_N_mm;
+  spdlog::info("converged in {:.2f} ms; base reaction [{:.5g}, {:.5g}, {:.5g}] N, [{:.5g}, {:.5g}, {:.5g}] N*mm",
+               result.solve_time_ms, f.x(), f.y(), f.z(), m.x(), m.y(), m.z());
+  spdlog::info("wrote {}", out);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"cisim: cochlear-implant insertion simulator"};
+  app.set_version_flag("--version", build_info());
+  app.require_subcommand(1);
+
+  std::string scene_path, out_path;
+  bool quiet = false;
+  auto* run = app.add_subcommand("run", "Solve a scene and write the results as HDF5 (no scene: the built-in example)");
+  run->add_option("scene", scene_path, "scene file (TOML)");
+  run->add_option("-o,--output", out_path, "output HDF5 file (default: the scene's name with .h5)");
+  run->add_flag("-q,--quiet", quiet, "print only warnings and errors");
+
+  auto* example = app.add_subcommand("example-scene", "Print the built-in example scene, to start a scene file from");
+
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_pattern("%^[%l]%$ %v");
+  if (quiet) spdlog::set_level(spdlog::level::warn);
+  if (*example) {
+    std::cout << cisim::default_scene_toml();
+    return 0;
+  }
+  return run_static(scene_path, out_path);
+}

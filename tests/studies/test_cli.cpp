@@ -1,0 +1,107 @@
+// The `cisim` command line as a user meets it: the built-in example, bad input, exit codes,
+// and no half-written output.
+#include "studies/io/h5_file.hpp"
+#include "tests/support/cli_runner.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+using cisim::test::TempDir;
+
+namespace {
+int run_command(const std::string& args, const TempDir& dir, std::string* log_out = nullptr) {
+  const std::string log = dir.file("cmd.log");
+  const std::string cmd = "cd '" + dir.path.string() + "' && '" + CISIM_EXE + "' " + args + " > '" + log + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  if (log_out) {
+    std::ifstream in(log);
+    log_out->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+}  // namespace
+
+TEST_CASE("cisim run with no scene solves the built-in example", "[cli]") {
+  TempDir dir;
+  std::string log;
+  REQUIRE(run_command("run", dir, &log) == 0);
+  INFO(log);
+  const std::string out = dir.file("cisim_default.h5");
+  REQUIRE(std::filesystem::exists(out));
+  cisim::h5::Reader h5(out);
+  CHECK(h5.read_string_attribute("/", "status") == "converged");
+  CHECK(h5.read_string_attribute("/", "scene").find("[implant]") != std::string::npos);
+  // 2 mN on a 25 mm tapered array bends it by millimetres, not by nothing and not off the scale.
+  const auto tip = h5.read("/load_history/tip_position");
+  const double w = tip[tip.size() - 2];
+  CHECK(w > 1.0);
+  CHECK(w < 25.0);
+  for (const char* path : {"/centreline/position", "/centreline/orientation", "/load_history/tip_position",
+                           "/load_history/newton_iterations", "/load_history/residual", "/solver/residual_history"})
+    CHECK(h5.has_attribute(path, "units"));
+}
+
+TEST_CASE("The printed example scene runs as a file", "[cli]") {
+  TempDir dir;
+  std::string scene;
+  REQUIRE(run_command("example-scene", dir, &scene) == 0);
+  const auto run = cisim::test::run_scene(dir, scene, "example.toml");
+  INFO(run.log);
+  CHECK(run.exit_code == 0);
+  CHECK(std::filesystem::exists(run.output_path));
+}
+
+TEST_CASE("Bad input exits non-zero with file, line and key, and writes nothing", "[cli]") {
+  TempDir dir;
+  const std::string good_head = "[implant]\nelements = 8\n[[implant.sections]]\n";
+  struct Case {
+    std::string text, expect;
+  };
+  const std::vector<Case> cases{
+      {good_head + "length_mm = -3\ndiameter_start_mm = 0.5\nyoungs_modulus_MPa = 250\npoisson_ratio = 0.4\n",
+       "bad.toml:4:1: implant.sections[0].length_mm"},
+      {good_head + "length_cm = 2\ndiameter_start_mm = 0.5\nyoungs_modulus_MPa = 250\npoisson_ratio = 0.4\n",
+       "length_cm: wrong unit"},
+      {good_head + "length_mm = nan\ndiameter_start_mm = 0.5\nyoungs_modulus_MPa = 250\npoisson_ratio = 0.4\n",
+       "implant.sections[0].length_mm"},
+      {good_head + "diameter_start_mm = 0.5\nyoungs_modulus_MPa = 250\npoisson_ratio = 0.4\n",
+       "implant.sections[0].length_mm"},
+      {"[implant\n", "bad.toml:1:"},
+  };
+  for (const auto& c : cases) {
+    const auto run = cisim::test::run_scene(dir, c.text, "bad.toml");
+    INFO(c.text << "\n---\n" << run.log);
+    CHECK(run.exit_code == 2);
+    CHECK(run.log.find(c.expect) != std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(run.output_path));
+    for (const auto& entry : std::filesystem::directory_iterator(dir.path))
+      CHECK(entry.path().string().find(".tmp-") == std::string::npos);
+  }
+  std::string log;
+  CHECK(run_command("run missing.toml", dir, &log) == 2);
+  CHECK(log.find("missing.toml") != std::string::npos);
+}
+
+TEST_CASE("A solve that fails numerically is recorded with its reason and exits 3", "[cli]") {
+  TempDir dir;
+  const auto run = cisim::test::run_scene(dir, R"([implant]
+elements = 16
+[[implant.sections]]
+length_mm = 100
+diameter_start_mm = 0.2
+youngs_modulus_MPa = 1000
+poisson_ratio = 0.3
+[load]
+tip_force_N = [0, 1e-4, 0]
+[solver]
+max_iterations = 1
+max_step_cuts = 1
+)");
+  INFO(run.log);
+  CHECK(run.exit_code == 3);
+  REQUIRE(std::filesystem::exists(run.output_path));
+  cisim::h5::Reader h5(run.output_path);
+  CHECK(h5.read_string_attribute("/", "status").rfind("failed: Newton failed", 0) == 0);
+}
