@@ -38,7 +38,8 @@ tip_moment_N_mm = [0.0, 0.0, 0.0]
 steps = 10                         # equal load increments
 
 [solver]
-residual_tolerance = 1e-10         # relative to the load scale
+residual_tolerance = 1e-8          # |out-of-balance force| / |tip load| (moments over the length)
+increment_tolerance = 1e-12        # or stop when an update moves < this x length (rounding floor)
 max_iterations = 30                # Newton iterations per load step
 max_step_cuts = 12                 # halvings of a load step before giving up
 )toml";

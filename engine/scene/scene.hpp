@@ -48,7 +48,7 @@ struct LoadSpec {
 
 /// Newton's tolerances and the step-cutting limits.
 struct SolverSpec {
-  double residual_tolerance = 1e-10;  ///< relative: |residual| / |load scale|
+  double residual_tolerance = 1e-8;   ///< relative: |residual| / |load scale|
   double increment_tolerance = 1e-12; ///< Newton also stops when an update moves less than this
                                       ///< (relative to the length, or in rad) and the residual is
                                       ///< below sqrt(residual_tolerance): the rounding floor

@@ -223,7 +223,7 @@ const std::vector<KeySpec>& load_specs() {
 /// [solver]
 const std::vector<KeySpec>& solver_specs() {
   static const std::vector<KeySpec> specs{
-      {"residual_tolerance", Kind::Number, Dimension::None, Presence::Default, 1e-10, above(0),
+      {"residual_tolerance", Kind::Number, Dimension::None, Presence::Default, 1e-8, above(0),
        below(1)},
       {"increment_tolerance", Kind::Number, Dimension::None, Presence::Default, 1e-12, above(0),
        below(1)},

@@ -153,7 +153,8 @@ TEST_CASE("the built-in scene parses with the documented values", "[scene]") {
   CHECK(s.load.tip_force_N == Eigen::Vector3d(0.0, 0.002, 0.0));
   CHECK(s.load.tip_moment_N_mm == Eigen::Vector3d::Zero());
   CHECK(s.load.steps == 10);
-  CHECK(s.solver.residual_tolerance == 1e-10);
+  CHECK(s.solver.residual_tolerance == 1e-8);
+  CHECK(s.solver.increment_tolerance == 1e-12);
   CHECK(s.solver.max_iterations == 30);
   CHECK(s.solver.max_step_cuts == 12);
 }
@@ -170,7 +171,8 @@ TEST_CASE("optional keys and tables take their defaults", "[scene]") {
   CHECK(s.base.normal == Eigen::Vector3d::UnitY());
   CHECK(s.load.steps == 1);
   CHECK(s.load.tip_force_N == Eigen::Vector3d::Zero());
-  CHECK(s.solver.residual_tolerance == 1e-10);
+  CHECK(s.solver.residual_tolerance == 1e-8);
+  CHECK(s.solver.increment_tolerance == 1e-12);
   CHECK(s.solver.max_iterations == 30);
   CHECK(s.solver.max_step_cuts == 12);
 }
