@@ -218,23 +218,22 @@ inline void element_force(const ElementInput<T>& in, T force[12], T& energy) {
 }
 
 /// Force, energy and the exact 12x12 tangent (row-major, d force_i / d dof_j) of one element.
+///
+/// Only 6 of the 12 columns are differentiated; the other 6 follow exactly from invariances:
+/// the force depends on positions only through d = x_b - x_a, so d f / d x_a = -d f / d x_b;
+/// and it is objective, so a spin w of the whole element (x -> x + w x x, both frames spun)
+/// turns every 3-block of f by w: K_theta_a + K_theta_b + (d f / d d) [w]x d = w x f, i.e.
+///   K_theta_a = -[f_k]x - K_theta_b + (d f / d d) [d]x   for each 3-block f_k of the force.
 template <class S>
 inline void element_force_tangent(const ElementInput<S>& in, S force[12], S tangent[144], S& energy) {
-  using D = Dual<S, 12>;
-  auto seed3 = [](const Vec3<S>& v, int first) {
-    return Vec3<D>{D::seed(v.x, first), D::seed(v.y, first + 1), D::seed(v.z, first + 2)};
-  };
-  // A spin perturbation exp([dtheta]) q = (1, dtheta/2) q to first order.
-  auto spin = [](const Quat<S>& q, int first) {
-    const Quat<D> dq{D(S(1.0)), D::seed(S(0.0), first) * 0.5, D::seed(S(0.0), first + 1) * 0.5,
-                     D::seed(S(0.0), first + 2) * 0.5};
-    return qmul(dq, Quat<D>{D(q.w), D(q.x), D(q.y), D(q.z)});
-  };
+  using D = Dual<S, 6>;
   auto lift3 = [](const Vec3<S>& v) { return Vec3<D>{D(v.x), D(v.y), D(v.z)}; };
-  ElementInput<D> din{seed3(in.xa, 0),
-                      seed3(in.xb, 6),
-                      spin(in.qa, 3),
-                      spin(in.qb, 9),
+  // A spin perturbation exp([dtheta]) q = (1, dtheta/2) q to first order.
+  const Quat<D> spin{D(S(1.0)), D::seed(S(0.0), 3) * 0.5, D::seed(S(0.0), 4) * 0.5, D::seed(S(0.0), 5) * 0.5};
+  ElementInput<D> din{lift3(in.xa),
+                      Vec3<D>{D::seed(in.xb.x, 0), D::seed(in.xb.y, 1), D::seed(in.xb.z, 2)},
+                      Quat<D>{D(in.qa.w), D(in.qa.x), D(in.qa.y), D(in.qa.z)},
+                      qmul(spin, Quat<D>{D(in.qb.w), D(in.qb.x), D(in.qb.y), D(in.qb.z)}),
                       D(in.rest_length),
                       D(in.axial_stiffness),
                       D(in.shear_stiffness),
@@ -246,9 +245,32 @@ inline void element_force_tangent(const ElementInput<S>& in, S force[12], S tang
   D denergy;
   element_force(din, dforce, denergy);
   energy = denergy.v;
+  const Vec3<S> d = in.xb - in.xa;
   for (int i = 0; i < 12; ++i) {
     force[i] = dforce[i].v;
-    for (int j = 0; j < 12; ++j) tangent[12 * i + j] = dforce[i].d[j];
+    S* row = tangent + 12 * i;
+    for (int j = 0; j < 3; ++j) {
+      row[6 + j] = dforce[i].d[j];       // d f / d x_b = d f / d d
+      row[j] = -dforce[i].d[j];          // d f / d x_a
+      row[9 + j] = dforce[i].d[3 + j];   // d f / d theta_b
+    }
+    // (d f_i / d d) [d]x: row vector g times the cross-product matrix of d.
+    const S g0 = dforce[i].d[0], g1 = dforce[i].d[1], g2 = dforce[i].d[2];
+    const S gd[3] = {g1 * d.z - g2 * d.y, g2 * d.x - g0 * d.z, g0 * d.y - g1 * d.x};
+    for (int j = 0; j < 3; ++j) row[3 + j] = gd[j] - row[9 + j];
+  }
+  // -[f_k]x for each 3-block k of the force, on the theta_a columns.
+  for (int k = 0; k < 4; ++k) {
+    const S fx = force[3 * k], fy = force[3 * k + 1], fz = force[3 * k + 2];
+    S* r0 = tangent + 12 * (3 * k) + 3;
+    S* r1 = tangent + 12 * (3 * k + 1) + 3;
+    S* r2 = tangent + 12 * (3 * k + 2) + 3;
+    r0[1] = r0[1] + fz;
+    r0[2] = r0[2] - fy;
+    r1[0] = r1[0] - fz;
+    r1[2] = r1[2] + fx;
+    r2[0] = r2[0] + fy;
+    r2[1] = r2[1] - fx;
   }
 }
 
