@@ -37,7 +37,8 @@ bool factorize(const BlockTridiagonal& a, BlockTridiagonalFactor& f) {
     f.pivot_lu[i].compute(schur);
     if (!pivot_is_regular(f.pivot_lu[i], schur)) return false;
     if (i + 1 < n) {
-      f.upper_solved[i] = f.pivot_lu[i].solve(a.upper[i]);
+      // Column by column: Eigen's matrix right-hand side takes a blocked path, slow at 6x6.
+      for (int c = 0; c < 6; ++c) f.upper_solved[i].col(c) = f.pivot_lu[i].solve(a.upper[i].col(c));
       f.lower[i] = a.lower[i];
     }
   }

@@ -100,20 +100,24 @@ void assemble_residual(Workspace& ws, const Vector6& tip_load, double load_facto
 }
 
 /// Scatters the element tangents into the block-tridiagonal stiffness of the free nodes.
+/// Loops run component by component over the elements, reading the kernel's output in order.
 void assemble_tangent(Workspace& ws) {
   const int n = ws.element_count;
   auto& K = ws.stiffness;
   for (auto& b : K.diagonal) b.setZero();
-  auto entry = [&](int e, int i, int j) { return ws.tangent[(12 * i + j) * n + e]; };
-  for (int e = 0; e < n; ++e) {
-    for (int i = 0; i < 6; ++i) {
-      for (int j = 0; j < 6; ++j) {
-        K.diagonal[e](i, j) += entry(e, 6 + i, 6 + j);
-        if (e > 0) {
-          K.diagonal[e - 1](i, j) += entry(e, i, j);
-          K.upper[e - 1](i, j) = entry(e, i, 6 + j);
-          K.lower[e - 1](i, j) = entry(e, 6 + i, j);
-        }
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) {
+      const double* aa = ws.tangent.data() + (12 * i + j) * n;
+      const double* ab = ws.tangent.data() + (12 * i + 6 + j) * n;
+      const double* ba = ws.tangent.data() + (12 * (6 + i) + j) * n;
+      const double* bb = ws.tangent.data() + (12 * (6 + i) + 6 + j) * n;
+      // Element e joins nodes e and e + 1 = block rows e - 1 and e (node 0 is clamped).
+      K.diagonal[0](i, j) += bb[0];
+      for (int e = 1; e < n; ++e) {
+        K.diagonal[e](i, j) += bb[e];
+        K.diagonal[e - 1](i, j) += aa[e];
+        K.upper[e - 1](i, j) = ab[e];
+        K.lower[e - 1](i, j) = ba[e];
       }
     }
   }
