@@ -88,8 +88,8 @@ double relative_difference(const std::vector<double>& a, const std::vector<doubl
   return scale > 0.0 ? diff / scale : diff;
 }
 
-/// Energy of element e alone, with node dofs perturbed by `delta` (12 values, spins for rotations).
-double perturbed_energy(Chain c, int e, const double delta[12]) {
+/// The chain with element e's dofs perturbed by `delta` (12 values; spin vectors for rotations).
+Chain perturbed(Chain c, int e, const double delta[12]) {
   c.set_p(e, c.p(e) + Eigen::Vector3d(delta[0], delta[1], delta[2]));
   c.set_p(e + 1, c.p(e + 1) + Eigen::Vector3d(delta[6], delta[7], delta[8]));
   auto spin = [](const double* d) {
@@ -98,23 +98,22 @@ double perturbed_energy(Chain c, int e, const double delta[12]) {
   };
   c.set_q(e, spin(delta + 3) * c.q(e));
   c.set_q(e + 1, spin(delta + 9) * c.q(e + 1));
-  Results r(c.elements);
-  cisim::kernels::beam_elements_scalar(c.elements, c.nodes(), c.sections(), r.out(false));
-  return r.energy[e];
+  return c;
 }
 
-/// Force of element e with perturbed dofs (same perturbation convention).
-std::vector<double> perturbed_force(Chain c, int e, const double delta[12]) {
-  c.set_p(e, c.p(e) + Eigen::Vector3d(delta[0], delta[1], delta[2]));
-  c.set_p(e + 1, c.p(e + 1) + Eigen::Vector3d(delta[6], delta[7], delta[8]));
-  auto spin = [](const double* d) {
-    const Eigen::Vector3d v(d[0], d[1], d[2]);
-    return v.norm() > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(v.norm(), v.normalized())) : Eigen::Quaterniond::Identity();
-  };
-  c.set_q(e, spin(delta + 3) * c.q(e));
-  c.set_q(e + 1, spin(delta + 9) * c.q(e + 1));
+/// Scalar-reference forces and energies of a chain.
+Results evaluate(const Chain& c) {
   Results r(c.elements);
   cisim::kernels::beam_elements_scalar(c.elements, c.nodes(), c.sections(), r.out(false));
+  return r;
+}
+
+/// Energy of element e with perturbed dofs.
+double perturbed_energy(const Chain& c, int e, const double delta[12]) { return evaluate(perturbed(c, e, delta)).energy[e]; }
+
+/// Force of element e with perturbed dofs.
+std::vector<double> perturbed_force(const Chain& c, int e, const double delta[12]) {
+  const Results r = evaluate(perturbed(c, e, delta));
   std::vector<double> f(12);
   for (int k = 0; k < 12; ++k) f[k] = r.force[k * c.elements + e];
   return f;

@@ -81,6 +81,12 @@ Tip run_and_read(const std::string& scene_text) {
   return tip;
 }
 
+/// Mattiasson 1981, Table 1: P L^2/EI, u/L, w/L, theta (rad).
+constexpr double kMattiasson[4][4] = {{1, 0.05643, 0.30172, 0.46135},
+                                      {2, 0.16064, 0.49346, 0.78175},
+                                      {5, 0.38763, 0.71379, 1.21537},
+                                      {10, 0.55500, 0.81061, 1.43029}};
+
 /// Closed-form elastica of a cantilever under a tip dead load (validation.md):
 /// returns u/L, w/L, theta for alpha = P L^2 / EI.
 Eigen::Vector3d elastica(double alpha) {
@@ -113,22 +119,14 @@ Eigen::Vector3d tip_measures(const Tip& t) {
 
 TEST_CASE("The closed-form elastica reproduces Mattiasson's table", "[validation][beam]") {
   // Guards the reference used below: the table has 5 digits.
-  const double table[4][4] = {{1, 0.05643, 0.30172, 0.46135},
-                              {2, 0.16064, 0.49346, 0.78175},
-                              {5, 0.38763, 0.71379, 1.21537},
-                              {10, 0.55500, 0.81061, 1.43029}};
-  for (const auto& row : table) {
+  for (const auto& row : kMattiasson) {
     const Eigen::Vector3d e = elastica(row[0]);
     for (int k = 0; k < 3; ++k) CHECK(std::abs(e[k] - row[k + 1]) < 1e-5);
   }
 }
 
 TEST_CASE("Cantilever under a tip dead load matches the elastica table at 32 elements", "[validation][beam]") {
-  const double table[4][4] = {{1, 0.05643, 0.30172, 0.46135},
-                              {2, 0.16064, 0.49346, 0.78175},
-                              {5, 0.38763, 0.71379, 1.21537},
-                              {10, 0.55500, 0.81061, 1.43029}};
-  for (const auto& row : table) {
+  for (const auto& row : kMattiasson) {
     const double alpha = row[0];
     const double force = alpha * kBendingStiffness_N_mm2 / (kLength_mm * kLength_mm);
     const Tip tip = run_and_read(cantilever_scene(32, {0, force, 0}, {0, 0, 0}, 10));
