@@ -35,6 +35,8 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(assimp 5 REQUIRED)
 
 add_subdirectory(kernels)
 add_subdirectory(engine)

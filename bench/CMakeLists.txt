@@ -2,6 +2,7 @@ add_executable(cisim_bench
   kernels/bench_beam_element.cpp
   kernels/bench_block_tridiagonal.cpp
   engine/bench_static_solve.cpp
+  engine/bench_surface_index.cpp
 )
 target_include_directories(cisim_bench PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(cisim_bench PRIVATE cisim_engine cisim_kernels benchmark::benchmark_main)
+target_link_libraries(cisim_bench PRIVATE cisim_engine cisim_kernels benchmark::benchmark_main TBB::tbb)

@@ -3,7 +3,12 @@ add_library(cisim_engine
   scene/default_scene.cpp
   beam/beam_model.cpp
   beam/static_solver.cpp
+  geometry/mesh_io.cpp
+  geometry/parametric_cochlea.cpp
+  geometry/surface_index.cpp
 )
 target_include_directories(cisim_engine PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(cisim_engine PUBLIC cisim_kernels Eigen3::Eigen tomlplusplus::tomlplusplus
                                           spdlog::spdlog fmt::fmt)
+# Embree and assimp stay private: no header of ours exposes their types.
+target_link_libraries(cisim_engine PRIVATE embree assimp::assimp TBB::tbb)

@@ -3,13 +3,18 @@ include(Catch)
 add_executable(cisim_tests
   kernels/test_beam_element.cpp
   kernels/test_block_tridiagonal.cpp
+  kernels/test_closest_point_triangle.cpp
   engine/scene/test_scene_toml.cpp
   engine/beam/test_static_solver.cpp
+  engine/geometry/test_mesh_io.cpp
+  engine/geometry/test_parametric_cochlea.cpp
+  engine/geometry/test_surface_index.cpp
   studies/io/test_h5_file.cpp
   validation/test_beam_validation.cpp
   studies/test_cli.cpp
 )
-target_link_libraries(cisim_tests PRIVATE cisim_io cisim_engine cisim_kernels Catch2::Catch2WithMain)
+target_link_libraries(cisim_tests PRIVATE cisim_io cisim_engine cisim_kernels Catch2::Catch2WithMain
+                                          TBB::tbb)
 target_compile_definitions(cisim_tests PRIVATE
   CISIM_EXE="$<TARGET_FILE:cisim>"
   CISIM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")

@@ -56,6 +56,45 @@ struct SolverSpec {
   int max_step_cuts = 12;             ///< halvings of one load increment before giving up
 };
 
+/// The cochlea: the built-in parametric model, or wall (and membrane) meshes from files.
+/// Defaults and their sources: ../shared/reference/parameters.md.
+struct CochleaSpec {
+  std::string source = "parametric";  ///< "parametric" or "mesh"
+
+  // The parametric model (consensus cochlear coordinates: z along the modiolus, angle 0 at the
+  // round window).
+  double basal_diameter_mm = 9.0;          ///< A: lateral wall at 0 deg to lateral wall at 180 deg
+  double turns = 2.5;                      ///< of the scala tympani, from the round window
+  double height_mm = 3.0;                  ///< rise along the modiolar axis over all turns
+  double flat_turns = 1.0;                 ///< the basal part whose rise starts flat (quadratic)
+  double lumen_height_base_mm = 1.28;      ///< scala tympani height at 0 deg
+  double lumen_height_apex_mm = 0.6;       ///< ... toward the apex
+  double lumen_height_decay_deg = 203.0;   ///< h = apex + (base - apex) exp(-angle / decay)
+  double width_to_height = 1.6;            ///< cross-section width over height
+  double ovoid = 0.2;                      ///< 0: ellipse; > 0 narrower at the roof (egg shape)
+  double membrane_width_base_mm = 0.1;     ///< basilar membrane width at 0 deg
+  double membrane_width_apex_mm = 0.5;     ///< ... at the apex (linear in angle)
+  double hook_length_mm = 2.0;             ///< straight hook from the round window to angle 0
+  double scale = 1.0;                      ///< uniform scale of the whole model
+  int segments_per_turn = 96;              ///< rings per turn of the spiral
+  int segments_around = 24;                ///< wall segments around a cross-section
+  int membrane_segments_across = 4;        ///< membrane segments across its width
+
+  // Meshes from files (STL, OBJ, PLY; mm): paths relative to the scene file.
+  std::string wall_mesh;
+  std::string membrane_mesh;               ///< optional
+  double mesh_scale = 1.0;
+  Eigen::Vector3d mesh_rotation_axis = Eigen::Vector3d::UnitZ();
+  double mesh_rotation_deg = 0.0;
+  Eigen::Vector3d mesh_translation_mm = Eigen::Vector3d::Zero();
+  bool flip_winding = false;               ///< make triangle normals point into the lumen
+  // Where the implant enters a loaded mesh (the parametric model computes these itself); in the
+  // mesh's own frame, before mesh_scale and the rigid transform, like the mesh itself.
+  Eigen::Vector3d entry_point_mm = Eigen::Vector3d::Zero();        ///< required for a mesh
+  Eigen::Vector3d entry_tangent = Eigen::Vector3d::UnitX();        ///< required for a mesh; normalised
+  Eigen::Vector3d modiolar_axis = Eigen::Vector3d::UnitZ();        ///< normalised
+};
+
 /// A whole static beam scene.
 struct BeamScene {
   std::string title;        ///< free text, optional
@@ -64,6 +103,8 @@ struct BeamScene {
   BaseSpec base;
   LoadSpec load;
   SolverSpec solver;
+  bool has_cochlea = false;  ///< whether the scene has a [cochlea] table
+  CochleaSpec cochlea;       ///< its values (defaults when absent)
 };
 
 /// A scene the parser refused: says the file, line, column and key.
