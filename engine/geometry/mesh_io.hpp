@@ -5,8 +5,12 @@
 /// Loading merges every mesh of the file into one TriangleMesh, welds vertices that share a
 /// position exactly, drops what is not a usable triangle (points, lines, zero-area triangles)
 /// and says how many it dropped; it refuses what would poison later geometry (NaN or infinite
-/// coordinates, indices out of range, no triangles at all). Coordinates pass through assimp as
-/// single-precision floats, so they come back rounded to about 7 significant digits.
+/// coordinates, indices out of range, no triangles at all). Vertices that no kept triangle uses
+/// are left out. Coordinates pass through assimp as single-precision floats, so they come back
+/// rounded to about 7 significant digits.
+///
+/// Writing does not go through assimp: binary STL and binary PLY store little-endian IEEE
+/// single-precision floats; OBJ stores the shortest decimal that reads back as the same double.
 
 #include "engine/geometry/triangle_mesh.hpp"
 

@@ -63,14 +63,15 @@ struct CochleaSpec {
 
   // The parametric model (consensus cochlear coordinates: z along the modiolus, angle 0 at the
   // round window).
-  double basal_diameter_mm = 9.0;          ///< A: lateral wall at 0 deg to lateral wall at 180 deg
+  double basal_diameter_mm = 9.0;          ///< A: round window, through the modiolus, to the lateral wall
+  double duct_length_mm = 0.0;             ///< lateral wall, round window to apex; 0: 4.16 A - 2.7
   double turns = 2.5;                      ///< of the scala tympani, from the round window
   double height_mm = 3.0;                  ///< rise along the modiolar axis over all turns
   double flat_turns = 1.0;                 ///< the basal part whose rise starts flat (quadratic)
   double lumen_height_base_mm = 1.28;      ///< scala tympani height at 0 deg
   double lumen_height_apex_mm = 0.6;       ///< ... toward the apex
   double lumen_height_decay_deg = 203.0;   ///< h = apex + (base - apex) exp(-angle / decay)
-  double width_to_height = 1.6;            ///< cross-section width over height
+  double width_to_height = 1.8;            ///< section width over height; 1.8 gives 2.29 mm^2 at 0 deg
   double ovoid = 0.2;                      ///< 0: ellipse; > 0 narrower at the roof (egg shape)
   double membrane_width_base_mm = 0.1;     ///< basilar membrane width at 0 deg
   double membrane_width_apex_mm = 0.5;     ///< ... at the apex (linear in angle)
@@ -80,7 +81,8 @@ struct CochleaSpec {
   int segments_around = 24;                ///< wall segments around a cross-section
   int membrane_segments_across = 4;        ///< membrane segments across its width
 
-  // Meshes from files (STL, OBJ, PLY; mm): paths relative to the scene file.
+  // Meshes from files (STL, OBJ, PLY; mm): paths relative to the scene file. The parser stores
+  // them absolute (resolved against the scene file's directory, or the current directory for text).
   std::string wall_mesh;
   std::string membrane_mesh;               ///< optional
   double mesh_scale = 1.0;

@@ -3,13 +3,14 @@
 ///
 /// Each table is described by a list of key specs (stem, kind, dimension, default, limits).
 /// One generic reader checks a TOML table against such a list: it refuses unknown keys and
-/// unknown units, converts units to the engine's (mm, N, N*mm, MPa, kg/m^3, 1/mm), checks
+/// unknown units, converts units to the engine's (mm, N, N*mm, MPa, kg/m^3, 1/mm, deg), checks
 /// types and limits, and fills in defaults. The per-table code then only copies the values
 /// into the scene structs and does the checks that involve several keys. A new table
 /// ([cochlea], [contact], ...) needs a spec list and one small read_* function.
 
 #include "engine/scene/scene.hpp"
 
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
@@ -22,7 +23,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <span>
 #include <sstream>
@@ -47,9 +50,11 @@ std::string format_error(const std::string& file, int line, int column, const st
   return out + reason;
 }
 
-/// Where the text being parsed came from; carried through the reader for error messages.
+/// Where the text being parsed came from; carried through the reader for error messages and for
+/// the paths a scene names.
 struct Source {
   std::string name;
+  std::filesystem::path directory;  ///< where relative paths start; empty: the current directory
 };
 
 /// Throws SceneError at a TOML source position.
@@ -63,7 +68,7 @@ struct Source {
 // ---------------------------------------------------------------------------------------------
 
 /// The physical quantity a key holds; decides which unit suffixes it accepts.
-enum class Dimension { None, Length, Force, Moment, Modulus, Density, Curvature };
+enum class Dimension { None, Length, Force, Moment, Modulus, Density, Curvature, Angle };
 
 /// One accepted unit suffix: the key ends in "_<suffix>", and value * factor is in engine units.
 struct Unit {
@@ -84,6 +89,9 @@ std::span<const Unit> units_of(Dimension dim) {
   static constexpr std::array<Unit, 2> density{
       {{"kg_m3", 1.0, "kg/m^3"}, {"g_cm3", 1e3, "g/cm^3"}}};
   static constexpr std::array<Unit, 2> curvature{{{"1_mm", 1.0, "1/mm"}, {"1_m", 1e-3, "1/m"}}};
+  // Degrees, as the fields that hold angles say (CochleaSpec::*_deg).
+  static constexpr std::array<Unit, 2> angle{
+      {{"deg", 1.0, "deg"}, {"rad", 180.0 / std::numbers::pi, "rad"}}};
   switch (dim) {
     case Dimension::Length: return length;
     case Dimension::Force: return force;
@@ -91,6 +99,7 @@ std::span<const Unit> units_of(Dimension dim) {
     case Dimension::Modulus: return modulus;
     case Dimension::Density: return density;
     case Dimension::Curvature: return curvature;
+    case Dimension::Angle: return angle;
     case Dimension::None: break;
   }
   return {};
@@ -117,7 +126,7 @@ std::string spellings_list(std::string_view stem, Dimension dim) {
 // ---------------------------------------------------------------------------------------------
 
 /// What TOML value a key takes.
-enum class Kind { Number, Integer, Vector3, Text, Table, TableArray };
+enum class Kind { Number, Integer, Vector3, Text, Bool, Table, TableArray };
 
 /// Whether a key must be given.
 enum class Presence {
@@ -128,7 +137,7 @@ enum class Presence {
 
 using Vec3 = std::array<double, 3>;
 /// A resolved value in engine units (Table kinds carry no value, only the node).
-using Value = std::variant<std::monostate, double, std::int64_t, Vec3, std::string>;
+using Value = std::variant<std::monostate, double, std::int64_t, Vec3, std::string, bool>;
 
 /// A limit on a number, in engine units; inactive limits check nothing.
 struct Limit {
@@ -168,6 +177,7 @@ const std::vector<KeySpec>& root_specs() {
       {"base", Kind::Table, Dimension::None, Presence::Optional},
       {"load", Kind::Table, Dimension::None, Presence::Optional},
       {"solver", Kind::Table, Dimension::None, Presence::Optional},
+      {"cochlea", Kind::Table, Dimension::None, Presence::Optional},
   };
   return specs;
 }
@@ -232,6 +242,92 @@ const std::vector<KeySpec>& solver_specs() {
       {"max_step_cuts", Kind::Integer, Dimension::None, Presence::Default, std::int64_t{12},
        at_least(0), int_cap},
   };
+  return specs;
+}
+
+/// An Eigen vector as a spec's fallback.
+Vec3 vec3(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
+
+/// The struct's defaults, which the cochlea's specs take as their fallbacks.
+const CochleaSpec& cochlea_defaults() {
+  static const CochleaSpec defaults;
+  return defaults;
+}
+
+/// [cochlea] keys of the built-in model (source = "parametric").
+const std::vector<KeySpec>& parametric_cochlea_specs() {
+  const CochleaSpec& d = cochlea_defaults();
+  // Segment counts are capped like the implant's elements: far beyond any use, short of a mesh
+  // that would not fit in memory.
+  constexpr Limit segments_cap = at_most(100000);
+  static const std::vector<KeySpec> specs{
+      {"basal_diameter", Kind::Number, Dimension::Length, Presence::Default, d.basal_diameter_mm,
+       above(0)},
+      // 0: from A by Alexiades et al. 2015 (CDL_LW = 4.16 A - 2.7 mm).
+      {"duct_length", Kind::Number, Dimension::Length, Presence::Default, d.duct_length_mm,
+       at_least(0)},
+      {"turns", Kind::Number, Dimension::None, Presence::Default, d.turns, above(0), at_most(4)},
+      {"height", Kind::Number, Dimension::Length, Presence::Default, d.height_mm, at_least(0)},
+      // At most `turns`: read_cochlea checks.
+      {"flat_turns", Kind::Number, Dimension::None, Presence::Default, d.flat_turns, at_least(0)},
+      {"lumen_height_base", Kind::Number, Dimension::Length, Presence::Default,
+       d.lumen_height_base_mm, above(0)},
+      // At most the base's: read_cochlea checks.
+      {"lumen_height_apex", Kind::Number, Dimension::Length, Presence::Default,
+       d.lumen_height_apex_mm, above(0)},
+      {"lumen_height_decay", Kind::Number, Dimension::Angle, Presence::Default,
+       d.lumen_height_decay_deg, above(0)},
+      {"width_to_height", Kind::Number, Dimension::None, Presence::Default, d.width_to_height,
+       above(0)},
+      {"ovoid", Kind::Number, Dimension::None, Presence::Default, d.ovoid, at_least(0),
+       at_most(0.9)},
+      {"membrane_width_base", Kind::Number, Dimension::Length, Presence::Default,
+       d.membrane_width_base_mm, above(0)},
+      {"membrane_width_apex", Kind::Number, Dimension::Length, Presence::Default,
+       d.membrane_width_apex_mm, above(0)},
+      {"hook_length", Kind::Number, Dimension::Length, Presence::Default, d.hook_length_mm,
+       at_least(0)},
+      {"scale", Kind::Number, Dimension::None, Presence::Default, d.scale, above(0)},
+      {"segments_per_turn", Kind::Integer, Dimension::None, Presence::Default,
+       std::int64_t{d.segments_per_turn}, at_least(8), segments_cap},
+      {"segments_around", Kind::Integer, Dimension::None, Presence::Default,
+       std::int64_t{d.segments_around}, at_least(8), segments_cap},
+      {"membrane_segments_across", Kind::Integer, Dimension::None, Presence::Default,
+       std::int64_t{d.membrane_segments_across}, at_least(1), segments_cap},
+  };
+  return specs;
+}
+
+/// [cochlea] keys of meshes from files (source = "mesh"). The Optional ones are required with
+/// this source; read_cochlea checks, so that the other source may leave them out.
+const std::vector<KeySpec>& mesh_cochlea_specs() {
+  const CochleaSpec& d = cochlea_defaults();
+  static const std::vector<KeySpec> specs{
+      {"wall_mesh", Kind::Text, Dimension::None, Presence::Optional},
+      {"membrane_mesh", Kind::Text, Dimension::None, Presence::Optional},
+      {"mesh_scale", Kind::Number, Dimension::None, Presence::Default, d.mesh_scale, above(0)},
+      {"mesh_rotation_axis", Kind::Vector3, Dimension::None, Presence::Default,
+       vec3(d.mesh_rotation_axis)},
+      {"mesh_rotation", Kind::Number, Dimension::Angle, Presence::Default, d.mesh_rotation_deg},
+      {"mesh_translation", Kind::Vector3, Dimension::Length, Presence::Default,
+       vec3(d.mesh_translation_mm)},
+      {"flip_winding", Kind::Bool, Dimension::None, Presence::Default, d.flip_winding},
+      {"entry_point", Kind::Vector3, Dimension::Length, Presence::Optional},
+      {"entry_tangent", Kind::Vector3, Dimension::None, Presence::Optional},
+      {"modiolar_axis", Kind::Vector3, Dimension::None, Presence::Default, vec3(d.modiolar_axis)},
+  };
+  return specs;
+}
+
+/// [cochlea]: its source, then the keys of both sources (read_cochlea refuses the other one's).
+const std::vector<KeySpec>& cochlea_specs() {
+  static const std::vector<KeySpec> specs = [] {
+    std::vector<KeySpec> all{
+        {"source", Kind::Text, Dimension::None, Presence::Default, cochlea_defaults().source}};
+    for (const auto* part : {&parametric_cochlea_specs(), &mesh_cochlea_specs()})
+      all.insert(all.end(), part->begin(), part->end());
+    return all;
+  }();
   return specs;
 }
 
@@ -441,6 +537,12 @@ Value read_value(const toml::node& node, const KeySpec& spec, const Unit* unit, 
       if (!s) fail(site.src, site.at, site.key, fmt::format("must be a string, got {}", type_name(node)));
       return s->get();
     }
+    case Kind::Bool: {
+      const auto* b = node.as_boolean();
+      if (!b)
+        fail(site.src, site.at, site.key, fmt::format("must be true or false, got {}", type_name(node)));
+      return b->get();
+    }
     case Kind::Table:
       if (!node.is_table())
         fail(site.src, site.at, site.key, fmt::format("must be a table, got {}", type_name(node)));
@@ -490,6 +592,7 @@ class Fields {
   const std::string& text(std::string_view stem) const {
     return std::get<std::string>(at(stem).value);
   }
+  bool boolean(std::string_view stem) const { return std::get<bool>(at(stem).value); }
   /// The sub-table under a Table key, or null when it was not given.
   const toml::table* table(std::string_view stem) const {
     const toml::node* n = at(stem).node;
@@ -638,6 +741,186 @@ SolverSpec read_solver(const toml::table& table, const Source& src) {
   return solver;
 }
 
+/// A key's name as the user wrote it, without its table ("cochlea.turns_x" -> "turns_x").
+std::string_view leaf(const Field& field) {
+  const std::string_view key = field.key;
+  return key.substr(key.rfind('.') + 1);
+}
+
+/// Fails a check that involves several keys: at the first of them the user wrote, or at the
+/// first one (defaulted, so at its table) when the user wrote none.
+[[noreturn]] void fail_keys(const Source& src, std::initializer_list<const Field*> fields,
+                            const std::string& reason) {
+  for (const Field* field : fields)
+    if (field->node) fail(src, field->at, field->key, reason);
+  const Field& first = **fields.begin();
+  fail(src, first.at, first.key, reason);
+}
+
+/// The unit vector along a Vector3 key; zero is refused.
+Eigen::Vector3d unit_direction(const Fields& f, std::string_view stem, const Source& src) {
+  const Field& field = f.at(stem);
+  const Eigen::Vector3d v = f.vector(stem);
+  if (!(v.stableNorm() > 0.0)) fail(src, field.at, field.key, "must not be zero");
+  return normalised(v);
+}
+
+/// A path a Text key names, made absolute: a relative one starts at the scene file's directory
+/// (the current directory for text that came from no file).
+std::string resolved_path(const Fields& f, std::string_view stem, const Source& src) {
+  const Field& field = f.at(stem);
+  const std::string& given = f.text(stem);
+  if (given.empty()) fail(src, field.at, field.key, "must not be empty");
+  std::error_code ec;
+  const std::filesystem::path path = std::filesystem::absolute(src.directory / given, ec);
+  if (ec)
+    fail(src, field.at, field.key, fmt::format("cannot resolve '{}': {}", given, ec.message()));
+  return path.lexically_normal().string();
+}
+
+/// The checks of the parametric model that involve several keys (each key's own range is in its
+/// spec). The generator checks the whole geometry again (turns apart, the lumen clear of the
+/// modiolus at every angle); these catch, with a position in the file, what is wrong at a glance.
+void check_parametric_cochlea(const Fields& f, const CochleaSpec& c, const Source& src) {
+  const Field& turns = f.at("turns");
+  const Field& flat_turns = f.at("flat_turns");
+  if (!(c.flat_turns <= c.turns))
+    fail_keys(src, {&flat_turns, &turns},
+              fmt::format("{} = {} must be <= {} = {}", leaf(flat_turns), c.flat_turns,
+                          leaf(turns), c.turns));
+
+  const Field& base = f.at("lumen_height_base");
+  const Field& apex = f.at("lumen_height_apex");
+  const Field& decay = f.at("lumen_height_decay");
+  const Field& ratio = f.at("width_to_height");
+  const Field& diameter = f.at("basal_diameter");
+  if (!(c.lumen_height_apex_mm <= c.lumen_height_base_mm))
+    fail_keys(src, {&apex, &base},
+              fmt::format("{} = {} mm must be <= {} = {} mm (the lumen narrows toward the apex)",
+                          leaf(apex), c.lumen_height_apex_mm, leaf(base), c.lumen_height_base_mm));
+
+  // The lumen lies inside the lateral wall, whose distance from the modiolar axis over the basal
+  // turn averages half the basal diameter (at 0 and 180 deg the two sum to it): a wider lumen
+  // cannot fit between the wall and the axis.
+  const double base_width_mm = c.width_to_height * c.lumen_height_base_mm;
+  if (!(base_width_mm < 0.5 * c.basal_diameter_mm))
+    fail_keys(src, {&base, &ratio, &diameter},
+              fmt::format("the lumen at the base is wider than half the basal diameter: "
+                          "{} * {} = {} * {} mm = {:.6g} mm must be < {} / 2 = {:.6g} mm",
+                          leaf(ratio), leaf(base), c.width_to_height, c.lumen_height_base_mm,
+                          base_width_mm, leaf(diameter), 0.5 * c.basal_diameter_mm));
+
+  // The membrane spans part of the lumen's roof: narrower than the lumen everywhere. Its width is
+  // linear in the angle, the lumen's width an exponential decay (CochleaSpec), so their
+  // difference is convex: smallest at the base, at the apex, or where its slope is zero.
+  const Field& membrane_base = f.at("membrane_width_base");
+  const Field& membrane_apex = f.at("membrane_width_apex");
+  const double end_deg = c.turns * 360.0;
+  const double drop_mm = c.width_to_height * (c.lumen_height_base_mm - c.lumen_height_apex_mm);
+  const double membrane_slope_mm_deg =
+      (c.membrane_width_apex_mm - c.membrane_width_base_mm) / end_deg;
+  auto lumen_width_mm = [&](double angle_deg) {
+    return c.width_to_height * c.lumen_height_apex_mm +
+           drop_mm * std::exp(-angle_deg / c.lumen_height_decay_deg);
+  };
+  auto membrane_width_mm = [&](double angle_deg) {
+    return c.membrane_width_base_mm + membrane_slope_mm_deg * angle_deg;
+  };
+  if (!(c.membrane_width_base_mm < base_width_mm))
+    fail_keys(src, {&membrane_base, &ratio, &base},
+              fmt::format("{} = {} mm must be < the lumen's width at the base, {} * {} = {:.6g} mm",
+                          leaf(membrane_base), c.membrane_width_base_mm, leaf(ratio), leaf(base),
+                          base_width_mm));
+  const double apex_width_mm = lumen_width_mm(end_deg);
+  if (!(c.membrane_width_apex_mm < apex_width_mm))
+    fail_keys(src, {&membrane_apex, &ratio, &apex, &decay, &turns},
+              fmt::format("{} = {} mm must be < the lumen's width at the apex ({} deg), {} * the "
+                          "lumen height there (from {}, {}, {}) = {:.6g} mm",
+                          leaf(membrane_apex), c.membrane_width_apex_mm, end_deg, leaf(ratio),
+                          leaf(base), leaf(apex), leaf(decay), apex_width_mm));
+  if (membrane_slope_mm_deg < 0.0 && drop_mm > 0.0) {
+    const double decay_deg = c.lumen_height_decay_deg;
+    const double angle_deg = decay_deg * std::log(drop_mm / (-membrane_slope_mm_deg * decay_deg));
+    if (angle_deg > 0.0 && angle_deg < end_deg &&
+        !(membrane_width_mm(angle_deg) < lumen_width_mm(angle_deg)))
+      fail_keys(src, {&membrane_base, &membrane_apex, &ratio, &base, &apex, &decay},
+                fmt::format("the membrane ({:.6g} mm, between {} and {}) is not narrower than the "
+                            "lumen ({:.6g} mm) at {:.1f} deg",
+                            membrane_width_mm(angle_deg), leaf(membrane_base), leaf(membrane_apex),
+                            lumen_width_mm(angle_deg), angle_deg));
+  }
+}
+
+/// Fills the cochlea from [cochlea]: the parametric model's keys, or the meshes' (not both).
+CochleaSpec read_cochlea(const toml::table& table, const Source& src) {
+  const Fields f = read_fields(table, cochlea_specs(), "cochlea", src);
+  CochleaSpec c;
+  const Field& source = f.at("source");
+  c.source = f.text("source");
+  if (c.source != "parametric" && c.source != "mesh")
+    fail(src, source.at, source.key,
+         fmt::format("must be \"parametric\" or \"mesh\", got \"{}\"", c.source));
+  const bool mesh = c.source == "mesh";
+
+  // A key of the other source would be ignored: refuse it rather than let it look as if it counts.
+  for (const KeySpec& spec : mesh ? parametric_cochlea_specs() : mesh_cochlea_specs()) {
+    const Field& field = f.at(spec.stem);
+    if (field.node)
+      fail(src, field.at, field.key,
+           fmt::format("only with source = \"{}\"; this table has source = \"{}\"{}",
+                       mesh ? "parametric" : "mesh", c.source,
+                       source.node ? "" : " (the default)"));
+  }
+
+  if (!mesh) {
+    c.basal_diameter_mm = f.number("basal_diameter");
+    c.duct_length_mm = f.number("duct_length");
+    c.turns = f.number("turns");
+    c.height_mm = f.number("height");
+    c.flat_turns = f.number("flat_turns");
+    c.lumen_height_base_mm = f.number("lumen_height_base");
+    c.lumen_height_apex_mm = f.number("lumen_height_apex");
+    c.lumen_height_decay_deg = f.number("lumen_height_decay");
+    c.width_to_height = f.number("width_to_height");
+    c.ovoid = f.number("ovoid");
+    c.membrane_width_base_mm = f.number("membrane_width_base");
+    c.membrane_width_apex_mm = f.number("membrane_width_apex");
+    c.hook_length_mm = f.number("hook_length");
+    c.scale = f.number("scale");
+    c.segments_per_turn = f.integer("segments_per_turn");
+    c.segments_around = f.integer("segments_around");
+    c.membrane_segments_across = f.integer("membrane_segments_across");
+    check_parametric_cochlea(f, c, src);
+    return c;
+  }
+
+  for (const std::string_view stem : {"wall_mesh", "entry_point", "entry_tangent"}) {
+    const Field& field = f.at(stem);
+    if (!f.has(stem))
+      fail(src, field.at, field.key, "missing required key (with source = \"mesh\")");
+  }
+  c.wall_mesh = resolved_path(f, "wall_mesh", src);
+  if (f.has("membrane_mesh")) c.membrane_mesh = resolved_path(f, "membrane_mesh", src);
+  c.mesh_scale = f.number("mesh_scale");
+  c.mesh_rotation_axis = unit_direction(f, "mesh_rotation_axis", src);
+  c.mesh_rotation_deg = f.number("mesh_rotation");
+  c.mesh_translation_mm = f.vector("mesh_translation");
+  c.flip_winding = f.boolean("flip_winding");
+  c.entry_point_mm = f.vector("entry_point");
+  c.entry_tangent = unit_direction(f, "entry_tangent", src);
+  c.modiolar_axis = unit_direction(f, "modiolar_axis", src);
+  // The implant enters across the spiral, not along the modiolus; as for the base's normal, below
+  // ~1e-6 rad the angle between them is mostly rounding noise.
+  if (!(c.entry_tangent.cross(c.modiolar_axis).stableNorm() > 1e-6)) {
+    const Field& tangent = f.at("entry_tangent");
+    const Field& axis = f.at("modiolar_axis");
+    fail_keys(src, {&tangent, &axis},
+              fmt::format("{} must not be parallel to {} [{}, {}, {}]", leaf(tangent), leaf(axis),
+                          c.modiolar_axis[0], c.modiolar_axis[1], c.modiolar_axis[2]));
+  }
+  return c;
+}
+
 /// An optional table, or an empty one (all defaults) positioned at its parent.
 const toml::table& table_or_empty(const toml::table* given) {
   static const toml::table empty;
@@ -654,6 +937,10 @@ BeamScene read_scene(const toml::table& root, const Source& src) {
   scene.base = read_base(table_or_empty(f.table("base")), src);
   scene.load = read_load(table_or_empty(f.table("load")), src);
   scene.solver = read_solver(table_or_empty(f.table("solver")), src);
+  if (const toml::table* cochlea = f.table("cochlea")) {
+    scene.has_cochlea = true;
+    scene.cochlea = read_cochlea(*cochlea, src);
+  }
   return scene;
 }
 
@@ -694,6 +981,20 @@ std::string toml_string(std::string_view text) {
   return out + "\"";
 }
 
+/// Parses TOML text and builds the scene; `src` says where it came from.
+BeamScene parse_text(const std::string& text, const Source& src) {
+  // Passed as string_views: toml::parse is ambiguous for other string types.
+  const std::string_view doc = text;
+  const std::string_view name = src.name;
+  toml::table root;
+  try {
+    root = toml::parse(doc, name);
+  } catch (const toml::parse_error& e) {
+    fail(src, e.source().begin, "", fmt::format("TOML syntax error: {}", e.description()));
+  }
+  return read_scene(root, src);
+}
+
 /// The source name made safe for a one-line comment.
 std::string comment_safe(std::string_view text) {
   std::string out(text);
@@ -717,17 +1018,8 @@ SceneError::SceneError(std::string file, int line, int column, std::string key,
       key_(std::move(key)) {}
 
 BeamScene parse_scene_text(const std::string& text, const std::string& source_name) {
-  const Source src{source_name};
-  // Passed as string_views: toml::parse is ambiguous for other string types.
-  const std::string_view doc = text;
-  const std::string_view name = source_name;
-  toml::table root;
-  try {
-    root = toml::parse(doc, name);
-  } catch (const toml::parse_error& e) {
-    fail(src, e.source().begin, "", fmt::format("TOML syntax error: {}", e.description()));
-  }
-  return read_scene(root, src);
+  // No file: relative paths in the scene start at the current directory.
+  return parse_text(text, Source{source_name, {}});
 }
 
 BeamScene parse_scene_file(const std::string& path) {
@@ -740,7 +1032,7 @@ BeamScene parse_scene_file(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw SceneError(path, 0, 0, "", "cannot read the file");
-  return parse_scene_text(text.str(), path);
+  return parse_text(text.str(), Source{path, fs::path(path).parent_path()});
 }
 
 std::string to_toml(const BeamScene& scene) {
@@ -774,6 +1066,43 @@ std::string to_toml(const BeamScene& scene) {
   out += fmt::format("increment_tolerance = {}\n", toml_float(scene.solver.increment_tolerance));
   out += fmt::format("max_iterations = {}\n", scene.solver.max_iterations);
   out += fmt::format("max_step_cuts = {}\n", scene.solver.max_step_cuts);
+
+  if (!scene.has_cochlea) return out;
+  // Only the keys of its source (the parser refuses the other source's); paths as resolved.
+  const CochleaSpec& c = scene.cochlea;
+  out += "\n[cochlea]\n";
+  out += fmt::format("source = {}\n", toml_string(c.source));
+  if (c.source == "mesh") {
+    out += fmt::format("wall_mesh = {}\n", toml_string(c.wall_mesh));
+    if (!c.membrane_mesh.empty())
+      out += fmt::format("membrane_mesh = {}\n", toml_string(c.membrane_mesh));
+    out += fmt::format("mesh_scale = {}\n", toml_float(c.mesh_scale));
+    out += fmt::format("mesh_rotation_axis = {}\n", toml_vector(c.mesh_rotation_axis));
+    out += fmt::format("mesh_rotation_deg = {}\n", toml_float(c.mesh_rotation_deg));
+    out += fmt::format("mesh_translation_mm = {}\n", toml_vector(c.mesh_translation_mm));
+    out += fmt::format("flip_winding = {}\n", c.flip_winding);
+    out += fmt::format("entry_point_mm = {}\n", toml_vector(c.entry_point_mm));
+    out += fmt::format("entry_tangent = {}\n", toml_vector(c.entry_tangent));
+    out += fmt::format("modiolar_axis = {}\n", toml_vector(c.modiolar_axis));
+    return out;
+  }
+  out += fmt::format("basal_diameter_mm = {}\n", toml_float(c.basal_diameter_mm));
+  out += fmt::format("duct_length_mm = {}\n", toml_float(c.duct_length_mm));
+  out += fmt::format("turns = {}\n", toml_float(c.turns));
+  out += fmt::format("height_mm = {}\n", toml_float(c.height_mm));
+  out += fmt::format("flat_turns = {}\n", toml_float(c.flat_turns));
+  out += fmt::format("lumen_height_base_mm = {}\n", toml_float(c.lumen_height_base_mm));
+  out += fmt::format("lumen_height_apex_mm = {}\n", toml_float(c.lumen_height_apex_mm));
+  out += fmt::format("lumen_height_decay_deg = {}\n", toml_float(c.lumen_height_decay_deg));
+  out += fmt::format("width_to_height = {}\n", toml_float(c.width_to_height));
+  out += fmt::format("ovoid = {}\n", toml_float(c.ovoid));
+  out += fmt::format("membrane_width_base_mm = {}\n", toml_float(c.membrane_width_base_mm));
+  out += fmt::format("membrane_width_apex_mm = {}\n", toml_float(c.membrane_width_apex_mm));
+  out += fmt::format("hook_length_mm = {}\n", toml_float(c.hook_length_mm));
+  out += fmt::format("scale = {}\n", toml_float(c.scale));
+  out += fmt::format("segments_per_turn = {}\n", c.segments_per_turn);
+  out += fmt::format("segments_around = {}\n", c.segments_around);
+  out += fmt::format("membrane_segments_across = {}\n", c.membrane_segments_across);
   return out;
 }
 

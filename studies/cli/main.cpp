@@ -1,8 +1,11 @@
 /// @file main.cpp
-/// @brief The `cisim` command line: `cisim run [scene.toml] [-o out.h5]`.
+/// @brief The `cisim` command line: `cisim run [scene.toml] [-o out.h5]`,
+/// `cisim geometry [scene.toml] [-o cochlea.stl|.obj|.ply]`, `cisim example-scene`.
 
 #include "engine/beam/beam_model.hpp"
 #include "engine/beam/static_solver.hpp"
+#include "engine/geometry/cochlea.hpp"
+#include "engine/geometry/mesh_io.hpp"
 #include "engine/scene/scene.hpp"
 #include "kernels/beam_element.hpp"
 #include "studies/io/h5_file.hpp"
@@ -83,6 +86,72 @@ int run_static(const std::string& scene_path, const std::string& out_given) {
   return 0;
 }
 
+/// Logs the measured dimensions of a generated cochlea.
+void log_dimensions(const cisim::CochleaDimensions& d) {
+  spdlog::info("basal-turn diameter A {:.3f} mm; {:.1f} deg of spiral from the round window, "
+               "hook meets the spiral at {:.2f} deg; rise {:.3f} mm",
+               d.basal_diameter_mm, d.total_angle_deg, d.spiral_start_deg, d.rise_mm);
+  spdlog::info("duct length {:.3f} mm along the lateral wall, {:.3f} mm along the centreline",
+               d.lateral_wall_length_mm, d.centreline_length_mm);
+  const char* at[3] = {"0", "180", "360"};
+  for (int a = 0; a < 3; ++a) {
+    spdlog::info("at {:>3} deg: lumen {:.3f} mm high, {:.3f} mm wide, {:.3f} mm^2; membrane {:.3f} mm wide",
+                 at[a], d.lumen_height_mm[a], d.lumen_width_mm[a], d.lumen_area_mm2[a], d.membrane_width_mm[a]);
+  }
+  spdlog::info("membrane {:.3f} mm wide at the apex", d.membrane_width_apex_mm);
+}
+
+/// `cisim geometry`: builds the scene's cochlea and writes its walls and membrane as one mesh file.
+int run_geometry(const std::string& scene_path, const std::string& out_given) {
+  cisim::CochleaSpec spec;
+  if (!scene_path.empty()) {
+    try {
+      const cisim::BeamScene scene = cisim::parse_scene_file(scene_path);
+      if (!scene.has_cochlea) spdlog::info("{} has no [cochlea] table: the built-in cochlea", scene_path);
+      spec = scene.cochlea;
+    } catch (const cisim::SceneError& e) {
+      spdlog::error("{}", e.what());
+      return kExitBadInput;
+    }
+  }
+  const std::string out = !out_given.empty()        ? out_given
+                          : scene_path.empty()      ? std::string("cochlea.obj")
+                                                    : std::filesystem::path(scene_path).stem().string() + "_cochlea.obj";
+  const std::string extension = std::filesystem::path(out).extension().string();
+  if (extension != ".stl" && extension != ".obj" && extension != ".ply" && extension != ".STL" &&
+      extension != ".OBJ" && extension != ".PLY") {
+    spdlog::error("{}: unknown mesh format '{}' (expected .stl, .obj or .ply)", out, extension);
+    return kExitBadInput;
+  }
+  cisim::CochleaModel cochlea;
+  try {
+    cochlea = cisim::build_cochlea(spec);
+  } catch (const cisim::CochleaError& e) {
+    spdlog::error("{}: {}", scene_path.empty() ? "<built-in>" : scene_path, e.what());
+    return kExitBadInput;
+  } catch (const cisim::MeshError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
+  }
+  if (spec.source != "mesh") log_dimensions(cochlea.dimensions);
+  spdlog::info("{}", cisim::describe_mesh(cochlea.wall));
+  if (cochlea.membrane.triangle_count() > 0) spdlog::info("{}", cisim::describe_mesh(cochlea.membrane));
+  const auto& e = cochlea.entry_point_mm;
+  const auto& t = cochlea.entry_tangent;
+  spdlog::info("entry point [{:.4f}, {:.4f}, {:.4f}] mm, entry tangent [{:.4f}, {:.4f}, {:.4f}]", e.x(), e.y(),
+               e.z(), t.x(), t.y(), t.z());
+  std::vector<const cisim::TriangleMesh*> meshes{&cochlea.wall};
+  if (cochlea.membrane.triangle_count() > 0) meshes.push_back(&cochlea.membrane);
+  try {
+    cisim::save_mesh(out, meshes);
+  } catch (const cisim::MeshError& err) {
+    spdlog::error("{}", err.what());
+    return kExitOutputError;
+  }
+  spdlog::info("wrote {}", out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -97,6 +166,12 @@ int main(int argc, char** argv) {
   run->add_option("-o,--output", out_path, "output HDF5 file (default: the scene's name with .h5)");
   run->add_flag("-q,--quiet", quiet, "print only warnings and errors");
 
+  std::string geometry_scene, geometry_out;
+  auto* geometry = app.add_subcommand("geometry", "Build the scene's cochlea and export its walls and membrane (no scene: the built-in cochlea)");
+  geometry->add_option("scene", geometry_scene, "scene file (TOML)");
+  geometry->add_option("-o,--output", geometry_out, "mesh file: .stl, .obj or .ply (default: cochlea.obj, or <scene>_cochlea.obj)");
+  geometry->add_flag("-q,--quiet", quiet, "print only warnings and errors");
+
   auto* example = app.add_subcommand("example-scene", "Print the built-in example scene, to start a scene file from");
 
   CLI11_PARSE(app, argc, argv);
@@ -106,5 +181,6 @@ int main(int argc, char** argv) {
     std::cout << cisim::default_scene_toml();
     return 0;
   }
+  if (*geometry) return run_geometry(geometry_scene, geometry_out);
   return run_static(scene_path, out_path);
 }

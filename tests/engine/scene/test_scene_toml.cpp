@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -27,13 +28,17 @@ const std::string minimal_scene =
     "youngs_modulus_MPa = 100\n"   // 6
     "poisson_ratio = 0.3\n";       // 7
 
-/// minimal_scene with one exact line replaced (an empty replacement drops the line's text).
-std::string replaced(const std::string& line, const std::string& with) {
-  std::string text = minimal_scene;
+/// `text` with one exact line replaced (an empty replacement drops the line's text).
+std::string replaced(std::string text, const std::string& line, const std::string& with) {
   const auto at = text.find(line + "\n");
   REQUIRE(at != std::string::npos);
   text.replace(at, line.size(), with);
   return text;
+}
+
+/// minimal_scene with one exact line replaced.
+std::string replaced(const std::string& line, const std::string& with) {
+  return replaced(minimal_scene, line, with);
 }
 
 /// The SceneError that parsing `text` throws; fails the test if it parses.
@@ -89,8 +94,48 @@ void check_identical(const BeamScene& a, const BeamScene& b) {
   CHECK(same_bits(a.load.tip_moment_N_mm, b.load.tip_moment_N_mm));
   CHECK(a.load.steps == b.load.steps);
   CHECK(same_bits(a.solver.residual_tolerance, b.solver.residual_tolerance));
+  CHECK(same_bits(a.solver.increment_tolerance, b.solver.increment_tolerance));
   CHECK(a.solver.max_iterations == b.solver.max_iterations);
   CHECK(a.solver.max_step_cuts == b.solver.max_step_cuts);
+  CHECK(a.has_cochlea == b.has_cochlea);
+  const CochleaSpec& x = a.cochlea;
+  const CochleaSpec& y = b.cochlea;
+  CHECK(x.source == y.source);
+  CHECK(same_bits(x.basal_diameter_mm, y.basal_diameter_mm));
+  CHECK(same_bits(x.duct_length_mm, y.duct_length_mm));
+  CHECK(same_bits(x.turns, y.turns));
+  CHECK(same_bits(x.height_mm, y.height_mm));
+  CHECK(same_bits(x.flat_turns, y.flat_turns));
+  CHECK(same_bits(x.lumen_height_base_mm, y.lumen_height_base_mm));
+  CHECK(same_bits(x.lumen_height_apex_mm, y.lumen_height_apex_mm));
+  CHECK(same_bits(x.lumen_height_decay_deg, y.lumen_height_decay_deg));
+  CHECK(same_bits(x.width_to_height, y.width_to_height));
+  CHECK(same_bits(x.ovoid, y.ovoid));
+  CHECK(same_bits(x.membrane_width_base_mm, y.membrane_width_base_mm));
+  CHECK(same_bits(x.membrane_width_apex_mm, y.membrane_width_apex_mm));
+  CHECK(same_bits(x.hook_length_mm, y.hook_length_mm));
+  CHECK(same_bits(x.scale, y.scale));
+  CHECK(x.segments_per_turn == y.segments_per_turn);
+  CHECK(x.segments_around == y.segments_around);
+  CHECK(x.membrane_segments_across == y.membrane_segments_across);
+  CHECK(x.wall_mesh == y.wall_mesh);
+  CHECK(x.membrane_mesh == y.membrane_mesh);
+  CHECK(same_bits(x.mesh_scale, y.mesh_scale));
+  CHECK(same_bits(x.mesh_rotation_axis, y.mesh_rotation_axis));
+  CHECK(same_bits(x.mesh_rotation_deg, y.mesh_rotation_deg));
+  CHECK(same_bits(x.mesh_translation_mm, y.mesh_translation_mm));
+  CHECK(x.flip_winding == y.flip_winding);
+  CHECK(same_bits(x.entry_point_mm, y.entry_point_mm));
+  CHECK(same_bits(x.entry_tangent, y.entry_tangent));
+  CHECK(same_bits(x.modiolar_axis, y.modiolar_axis));
+}
+
+/// Checks that a cochlea has every default of CochleaSpec (the same bits).
+void check_default_cochlea(const CochleaSpec& c) {
+  BeamScene expected;
+  BeamScene got;
+  got.cochlea = c;
+  check_identical(got, expected);
 }
 
 /// A scene using every alternative unit, odd directions and awkward decimals.
@@ -129,6 +174,37 @@ residual_tolerance = 3e-9
 max_iterations = 5
 max_step_cuts = 0
 )toml";
+
+/// A parametric [cochlea] with every key, some in other units; appended to minimal_scene, so
+/// [cochlea] is on line 8.
+const std::string parametric_cochlea =
+    "[cochlea]\n"                              // 8
+    "source = \"parametric\"\n"                // 9
+    "basal_diameter_mm = 9.5\n"                // 10
+    "turns = 2.75\n"                           // 11
+    "height_um = 3300\n"                       // 12
+    "flat_turns = 0.75\n"                      // 13
+    "lumen_height_base_mm = 1.3\n"             // 14
+    "lumen_height_apex_mm = 0.55\n"            // 15
+    "lumen_height_decay_rad = 3.5\n"           // 16
+    "width_to_height = 1.5\n"                  // 17
+    "ovoid = 0.25\n"                           // 18
+    "membrane_width_base_um = 120\n"           // 19
+    "membrane_width_apex_mm = 0.45\n"          // 20
+    "hook_length_mm = 1.5\n"                   // 21
+    "scale = 1.1\n"                            // 22
+    "segments_per_turn = 64\n"                 // 23
+    "segments_around = 16\n"                   // 24
+    "membrane_segments_across = 3\n"           // 25
+    "duct_length_mm = 36\n";                   // 26
+
+/// A mesh [cochlea] with its required keys; appended to minimal_scene ([cochlea] on line 8).
+const std::string mesh_cochlea =
+    "[cochlea]\n"                              // 8
+    "source = \"mesh\"\n"                      // 9
+    "wall_mesh = \"/data/wall.stl\"\n"          // 10
+    "entry_point_mm = [1, 2, 3]\n"             // 11
+    "entry_tangent = [0, 2, 0]\n";             // 12
 
 }  // namespace
 
@@ -415,4 +491,336 @@ TEST_CASE("a degenerate base frame is refused", "[scene]") {
   // The default normal (y) is parallel to a y axis: the error names the normal, at [base].
   check_error(error_of(minimal_scene + "[base]\naxis = [0, 2, 0]\n"), "base.normal", 8);
   check_error(error_of(minimal_scene + "[base]\nnormal = [0, 0, 0]\n"), "base.normal", 9);
+}
+
+TEST_CASE("a parametric cochlea parses into its values, in the engine's units", "[scene]") {
+  const BeamScene s = parse_scene_text(minimal_scene + parametric_cochlea, "test.toml");
+  REQUIRE(s.has_cochlea);
+  const CochleaSpec& c = s.cochlea;
+  CHECK(c.source == "parametric");
+  CHECK(c.basal_diameter_mm == 9.5);
+  CHECK(c.duct_length_mm == 36.0);
+  CHECK(c.turns == 2.75);
+  CHECK(c.height_mm == Approx(3.3));
+  CHECK(c.flat_turns == 0.75);
+  CHECK(c.lumen_height_base_mm == 1.3);
+  CHECK(c.lumen_height_apex_mm == 0.55);
+  CHECK(c.lumen_height_decay_deg == Approx(3.5 * 180.0 / std::numbers::pi));
+  CHECK(c.width_to_height == 1.5);
+  CHECK(c.ovoid == 0.25);
+  CHECK(c.membrane_width_base_mm == Approx(0.12));
+  CHECK(c.membrane_width_apex_mm == 0.45);
+  CHECK(c.hook_length_mm == 1.5);
+  CHECK(c.scale == 1.1);
+  CHECK(c.segments_per_turn == 64);
+  CHECK(c.segments_around == 16);
+  CHECK(c.membrane_segments_across == 3);
+  // The mesh keys keep their defaults.
+  CHECK(c.wall_mesh.empty());
+  CHECK(c.entry_tangent == Eigen::Vector3d::UnitX());
+
+  const BeamScene deg = parse_scene_text(minimal_scene + "[cochlea]\nlumen_height_decay_deg = 180\n",
+                                         "test.toml");
+  CHECK(deg.cochlea.lumen_height_decay_deg == 180.0);
+}
+
+TEST_CASE("an absent [cochlea] or absent keys take CochleaSpec's defaults", "[scene]") {
+  const BeamScene none = parse_scene_text(minimal_scene, "test.toml");
+  CHECK_FALSE(none.has_cochlea);
+  check_default_cochlea(none.cochlea);
+  CHECK(to_toml(none).find("[cochlea]") == std::string::npos);
+  CHECK_FALSE(parse_scene_text(default_scene_toml(), "<built-in>").has_cochlea);
+
+  const BeamScene empty = parse_scene_text(minimal_scene + "[cochlea]\n", "test.toml");
+  CHECK(empty.has_cochlea);
+  check_default_cochlea(empty.cochlea);
+  CHECK(empty.cochlea.source == "parametric");
+
+  const BeamScene mesh = parse_scene_text(minimal_scene + mesh_cochlea, "test.toml");
+  const CochleaSpec& c = mesh.cochlea;
+  CHECK(c.source == "mesh");
+  CHECK(c.wall_mesh == "/data/wall.stl");
+  CHECK(c.membrane_mesh.empty());
+  CHECK(c.mesh_scale == 1.0);
+  CHECK(c.mesh_rotation_axis == Eigen::Vector3d::UnitZ());
+  CHECK(c.mesh_rotation_deg == 0.0);
+  CHECK(c.mesh_translation_mm == Eigen::Vector3d::Zero());
+  CHECK_FALSE(c.flip_winding);
+  CHECK(c.entry_point_mm == Eigen::Vector3d(1, 2, 3));
+  CHECK(c.entry_tangent == Eigen::Vector3d::UnitY());  // normalised
+  CHECK(c.modiolar_axis == Eigen::Vector3d::UnitZ());
+  CHECK(c.basal_diameter_mm == CochleaSpec{}.basal_diameter_mm);
+}
+
+TEST_CASE("a mesh cochlea parses, with every key and units", "[scene]") {
+  const BeamScene s = parse_scene_text(minimal_scene + mesh_cochlea +
+                                           "membrane_mesh = \"/data/bm.ply\"\n"
+                                           "mesh_scale = 1000\n"
+                                           "mesh_rotation_axis = [0, 3, 4]\n"
+                                           "mesh_rotation_rad = -1.5\n"
+                                           "mesh_translation_um = [100, 0, -50]\n"
+                                           "flip_winding = true\n"
+                                           "modiolar_axis = [0, 0, -2]\n",
+                                       "test.toml");
+  const CochleaSpec& c = s.cochlea;
+  CHECK(c.membrane_mesh == "/data/bm.ply");
+  CHECK(c.mesh_scale == 1000.0);
+  CHECK(c.mesh_rotation_axis.isApprox(Eigen::Vector3d(0, 0.6, 0.8)));
+  CHECK(c.mesh_rotation_axis.norm() == Approx(1.0).epsilon(1e-15));
+  CHECK(c.mesh_rotation_deg == Approx(-1.5 * 180.0 / std::numbers::pi));
+  CHECK(c.mesh_translation_mm.isApprox(Eigen::Vector3d(0.1, 0, -0.05)));
+  CHECK(c.flip_winding);
+  CHECK(c.modiolar_axis == -Eigen::Vector3d::UnitZ());
+}
+
+TEST_CASE("mesh paths are resolved against the scene file's directory", "[scene]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "cisim_test_scene_toml_cochlea";
+  fs::create_directories(dir / "scenes");
+  const fs::path file = dir / "scenes" / "mesh.toml";
+  const std::string cochlea = minimal_scene +
+                              "[cochlea]\n"
+                              "source = \"mesh\"\n"
+                              "wall_mesh = \"meshes/wall.stl\"\n"
+                              "membrane_mesh = \"../shared/./membrane.obj\"\n"
+                              "entry_point_mm = [0, 0, 0]\n"
+                              "entry_tangent = [1, 0, 0]\n";
+  std::ofstream(file) << cochlea;
+  const BeamScene s = parse_scene_file(file.string());
+  fs::remove_all(dir);
+  CHECK(s.cochlea.wall_mesh == (dir / "scenes" / "meshes" / "wall.stl").lexically_normal().string());
+  CHECK(s.cochlea.membrane_mesh == (dir / "shared" / "membrane.obj").lexically_normal().string());
+  CHECK(fs::path(s.cochlea.wall_mesh).is_absolute());
+
+  // Text from no file: relative to the current directory; an absolute path stays as it is.
+  const BeamScene t = parse_scene_text(cochlea, "test.toml");
+  CHECK(t.cochlea.wall_mesh == (fs::current_path() / "meshes" / "wall.stl").lexically_normal().string());
+  CHECK(parse_scene_text(minimal_scene + mesh_cochlea, "t").cochlea.wall_mesh == "/data/wall.stl");
+
+  // The printed scene names the resolved paths, so it reads the same from anywhere.
+  const std::string text = to_toml(s);
+  INFO(text);
+  CHECK(text.find("wall_mesh = \"" + s.cochlea.wall_mesh + "\"\n") != std::string::npos);
+  check_identical(parse_scene_text(text, file.string()), s);
+}
+
+TEST_CASE("a scene with a cochlea prints and reparses bit for bit", "[scene]") {
+  SECTION("parametric, with other units and awkward decimals") {
+    const BeamScene s = parse_scene_text(minimal_scene + parametric_cochlea, "test.toml");
+    const std::string text = to_toml(s);
+    INFO(text);
+    CHECK(text.find("\n[cochlea]\nsource = \"parametric\"\n") != std::string::npos);
+    CHECK(text.find("lumen_height_decay_deg = ") != std::string::npos);
+    CHECK(text.find("_rad") == std::string::npos);  // canonical units only
+    CHECK(text.find("_um") == std::string::npos);
+    CHECK(text.find("wall_mesh") == std::string::npos);  // the other source's keys would be refused
+    const BeamScene again = parse_scene_text(text, "test.toml");
+    check_identical(again, s);
+    check_identical(parse_scene_text(to_toml(again), "test.toml"), s);
+  }
+  SECTION("mesh, with odd directions") {
+    const BeamScene s = parse_scene_text(minimal_scene + mesh_cochlea +
+                                             "membrane_mesh = \"/data/a \\\"b\\\".obj\"\n"
+                                             "mesh_scale = 0.1\n"
+                                             "mesh_rotation_axis = [0.3, -1, 0.7]\n"
+                                             "mesh_rotation_rad = 0.1\n"
+                                             "mesh_translation_m = [0.001, -0.0, 3e-5]\n"
+                                             "flip_winding = true\n"
+                                             "modiolar_axis = [1, 2, 3]\n",
+                                         "test.toml");
+    CHECK(std::signbit(s.cochlea.mesh_translation_mm[1]));
+    CHECK(s.cochlea.membrane_mesh == "/data/a \"b\".obj");
+    const std::string text = to_toml(s);
+    INFO(text);
+    CHECK(text.find("flip_winding = true\n") != std::string::npos);
+    CHECK(text.find("basal_diameter") == std::string::npos);
+    const BeamScene again = parse_scene_text(text, "test.toml");
+    check_identical(again, s);
+    check_identical(parse_scene_text(to_toml(again), "test.toml"), s);
+  }
+  SECTION("an empty table stays a table") {
+    const BeamScene s = parse_scene_text(minimal_scene + "[cochlea]\n", "test.toml");
+    check_identical(parse_scene_text(to_toml(s), "test.toml"), s);
+  }
+}
+
+TEST_CASE("bad [cochlea] keys and values are refused", "[scene]") {
+  const std::string p = minimal_scene + "[cochlea]\n";  // keys from line 9
+
+  SECTION("unknown keys and units") {
+    const SceneError typo = error_of(p + "trns = 2\n");
+    check_error(typo, "cochlea.trns", 9);
+    CHECK(std::string(typo.what()).find("did you mean 'turns'?") != std::string::npos);
+    check_error(error_of(p + "colour = 2\n"), "cochlea.colour", 9);
+    const SceneError unit = error_of(p + "lumen_height_decay_turns = 1\n");
+    check_error(unit, "cochlea.lumen_height_decay_turns", 9);
+    CHECK(std::string(unit.what()).find("give it as lumen_height_decay_deg or lumen_height_decay_rad") !=
+          std::string::npos);
+    check_error(error_of(p + "basal_diameter = 9\n"), "cochlea.basal_diameter", 9);
+    check_error(error_of("cochlea = 3\n" + minimal_scene), "cochlea", 1);
+  }
+  SECTION("wrong types") {
+    const SceneError text = error_of(p + "turns = \"2.5\"\n");
+    check_error(text, "cochlea.turns", 9);
+    CHECK(std::string(text.what()).find("must be a number, got a string") != std::string::npos);
+    check_error(error_of(p + "segments_per_turn = 64.5\n"), "cochlea.segments_per_turn", 9);
+    check_error(error_of(p + "source = 1\n"), "cochlea.source", 9);
+    check_error(error_of(replaced(minimal_scene + mesh_cochlea, "wall_mesh = \"/data/wall.stl\"",
+                                  "wall_mesh = 3")),
+                "cochlea.wall_mesh", 10);
+    const SceneError flag = error_of(minimal_scene + mesh_cochlea + "flip_winding = 1\n");
+    check_error(flag, "cochlea.flip_winding", 13);
+    CHECK(std::string(flag.what()).find("must be true or false, got an integer") != std::string::npos);
+    check_error(error_of(minimal_scene + mesh_cochlea + "modiolar_axis = [0, 1]\n"),
+                "cochlea.modiolar_axis", 13);
+  }
+  SECTION("values out of range, NaN and infinity") {
+    const SceneError neg = error_of(p + "basal_diameter_mm = -9\n");
+    check_error(neg, "cochlea.basal_diameter_mm", 9);
+    CHECK(std::string(neg.what()) == "test.toml:9:1: cochlea.basal_diameter_mm: must be > 0 mm, got -9");
+    const SceneError um = error_of(p + "hook_length_um = -1\n");
+    check_error(um, "cochlea.hook_length_um", 9);
+    CHECK(std::string(um.what()).find("must be >= 0 um, got -1") != std::string::npos);
+    check_error(error_of(p + "lumen_height_base_mm = nan\n"), "cochlea.lumen_height_base_mm", 9);
+    check_error(error_of(p + "height_mm = -0.1\n"), "cochlea.height_mm", 9);
+    check_error(error_of(p + "lumen_height_decay_rad = 0\n"), "cochlea.lumen_height_decay_rad", 9);
+    check_error(error_of(p + "turns = 0\n"), "cochlea.turns", 9);
+    check_error(error_of(p + "turns = 4.5\n"), "cochlea.turns", 9);
+    check_error(error_of(p + "turns = inf\n"), "cochlea.turns", 9);
+    check_error(error_of(p + "flat_turns = -1\n"), "cochlea.flat_turns", 9);
+    check_error(error_of(p + "ovoid = 0.95\n"), "cochlea.ovoid", 9);
+    check_error(error_of(p + "scale = 0\n"), "cochlea.scale", 9);
+    check_error(error_of(p + "width_to_height = 0\n"), "cochlea.width_to_height", 9);
+    check_error(error_of(p + "membrane_width_apex_mm = 0\n"), "cochlea.membrane_width_apex_mm", 9);
+    check_error(error_of(p + "segments_per_turn = 7\n"), "cochlea.segments_per_turn", 9);
+    check_error(error_of(p + "segments_around = 4\n"), "cochlea.segments_around", 9);
+    check_error(error_of(p + "membrane_segments_across = 0\n"), "cochlea.membrane_segments_across", 9);
+    CHECK_NOTHROW(parse_scene_text(p + "ovoid = 0.9\nsegments_around = 8\nheight_mm = 0\n", "t"));
+    check_error(error_of(minimal_scene + mesh_cochlea + "mesh_scale = -1\n"), "cochlea.mesh_scale", 13);
+    check_error(error_of(minimal_scene + mesh_cochlea + "mesh_rotation_deg = nan\n"),
+                "cochlea.mesh_rotation_deg", 13);
+    check_error(error_of(minimal_scene + mesh_cochlea + "mesh_translation_mm = [0, nan, 0]\n"),
+                "cochlea.mesh_translation_mm", 13);
+  }
+  SECTION("a bad source") {
+    const SceneError e = error_of(p + "source = \"stl\"\n");
+    check_error(e, "cochlea.source", 9);
+    CHECK(std::string(e.what()) ==
+          "test.toml:9:1: cochlea.source: must be \"parametric\" or \"mesh\", got \"stl\"");
+  }
+}
+
+TEST_CASE("[cochlea] keys must fit its source", "[scene]") {
+  SECTION("a mesh lacks a required key: the error points at [cochlea]") {
+    const std::string no_wall = minimal_scene + "[cochlea]\nsource = \"mesh\"\n"
+                                "entry_point_mm = [0, 0, 0]\nentry_tangent = [1, 0, 0]\n";
+    const SceneError wall = error_of(no_wall);
+    check_error(wall, "cochlea.wall_mesh", 8);
+    CHECK(std::string(wall.what()) ==
+          "test.toml:8:1: cochlea.wall_mesh: missing required key (with source = \"mesh\")");
+    check_error(error_of(minimal_scene + "[cochlea]\nsource = \"mesh\"\nwall_mesh = \"w.stl\"\n"
+                         "entry_tangent = [1, 0, 0]\n"),
+                "cochlea.entry_point_mm", 8);
+    check_error(error_of(minimal_scene + "[cochlea]\nsource = \"mesh\"\nwall_mesh = \"w.stl\"\n"
+                         "entry_point_mm = [0, 0, 0]\n"),
+                "cochlea.entry_tangent", 8);
+    const SceneError empty = error_of(replaced(minimal_scene + mesh_cochlea,
+                                               "wall_mesh = \"/data/wall.stl\"", "wall_mesh = \"\""));
+    check_error(empty, "cochlea.wall_mesh", 10);
+    CHECK(std::string(empty.what()).find("must not be empty") != std::string::npos);
+  }
+  SECTION("a parametric key with source = \"mesh\"") {
+    const SceneError e = error_of(minimal_scene + mesh_cochlea + "turns = 2\n");
+    check_error(e, "cochlea.turns", 13);
+    CHECK(std::string(e.what()).find("only with source = \"parametric\"") != std::string::npos);
+    check_error(error_of(minimal_scene + mesh_cochlea + "hook_length_um = 2\n"),
+                "cochlea.hook_length_um", 13);
+  }
+  SECTION("a mesh key with source = \"parametric\", given or by default") {
+    const SceneError e = error_of(minimal_scene + "[cochlea]\nsource = \"parametric\"\n"
+                                  "wall_mesh = \"w.stl\"\n");
+    check_error(e, "cochlea.wall_mesh", 10);
+    CHECK(std::string(e.what()).find("only with source = \"mesh\"") != std::string::npos);
+    const SceneError d = error_of(minimal_scene + "[cochlea]\nflip_winding = false\n");
+    check_error(d, "cochlea.flip_winding", 9);
+    CHECK(std::string(d.what()).find("(the default)") != std::string::npos);
+  }
+  SECTION("degenerate directions") {
+    const std::string no_tangent = minimal_scene + "[cochlea]\nsource = \"mesh\"\n"
+                                   "wall_mesh = \"w.stl\"\nentry_point_mm = [0, 0, 0]\n";
+    const SceneError zero = error_of(no_tangent + "entry_tangent = [0, 0, 0]\n");
+    check_error(zero, "cochlea.entry_tangent", 12);
+    CHECK(std::string(zero.what()).find("must not be zero") != std::string::npos);
+    check_error(error_of(minimal_scene + mesh_cochlea + "modiolar_axis = [0, 0, 0]\n"),
+                "cochlea.modiolar_axis", 13);
+    check_error(error_of(minimal_scene + mesh_cochlea + "mesh_rotation_axis = [0, 0, 0]\n"),
+                "cochlea.mesh_rotation_axis", 13);
+    const SceneError parallel = error_of(no_tangent + "entry_tangent = [0, 0, -1]\n");
+    check_error(parallel, "cochlea.entry_tangent", 12);
+    CHECK(std::string(parallel.what()).find("parallel to modiolar_axis") != std::string::npos);
+  }
+}
+
+TEST_CASE("a parametric cochlea whose parts do not fit together is refused", "[scene]") {
+  // Keys from line 9. The tests give every value they depend on, not CochleaSpec's defaults.
+  const std::string p = minimal_scene + "[cochlea]\n";
+  const std::string lumen = p + "width_to_height = 1.6\n"        // 9
+                                "lumen_height_base_mm = 1.28\n"  // 10
+                                "lumen_height_apex_mm = 0.6\n"   // 11
+                                "lumen_height_decay_deg = 203\n" // 12
+                                "turns = 2.5\n";                 // 13
+
+  SECTION("a lumen wider than the cochlea") {
+    const SceneError e = error_of(lumen + "basal_diameter_mm = 4\n");
+    check_error(e, "cochlea.lumen_height_base_mm", 10);  // the first of the keys involved
+    const std::string what = e.what();
+    CHECK(what.find("wider than half the basal diameter") != std::string::npos);
+    CHECK(what.find("width_to_height * lumen_height_base_mm = 1.6 * 1.28 mm = 2.048 mm must be < "
+                    "basal_diameter_mm / 2 = 2 mm") != std::string::npos);
+    // Only one of them given: reported there.
+    check_error(error_of(p + "basal_diameter_mm = 1\n"), "cochlea.basal_diameter_mm", 9);
+    check_error(error_of(p + "width_to_height = 10\n"), "cochlea.width_to_height", 9);
+    check_error(error_of(p + "basal_diameter_mm = 5\nlumen_height_base_um = 3000\n"),
+                "cochlea.lumen_height_base_um", 10);
+  }
+  SECTION("a lumen growing toward the apex, more flat turns than turns") {
+    const SceneError apex = error_of(p + "lumen_height_base_mm = 1.2\nlumen_height_apex_mm = 1.25\n");
+    check_error(apex, "cochlea.lumen_height_apex_mm", 10);
+    CHECK(std::string(apex.what()).find("lumen_height_apex_mm = 1.25 mm must be <= "
+                                        "lumen_height_base_mm = 1.2 mm") != std::string::npos);
+    check_error(error_of(p + "lumen_height_apex_mm = 5\n"), "cochlea.lumen_height_apex_mm", 9);
+    CHECK_NOTHROW(parse_scene_text(p + "lumen_height_base_mm = 1.2\nlumen_height_apex_mm = 1.2\n", "t"));
+    const SceneError flat = error_of(p + "flat_turns = 1\nturns = 0.5\n");
+    check_error(flat, "cochlea.flat_turns", 9);
+    CHECK(std::string(flat.what()).find("flat_turns = 1 must be <= turns = 0.5") != std::string::npos);
+    // flat_turns left at its default: reported at turns.
+    const SceneError few = error_of(p + "turns = 0.001\n");
+    check_error(few, "cochlea.turns", 9);
+    CHECK(std::string(few.what()).find("must be <= turns = 0.001") != std::string::npos);
+    CHECK_NOTHROW(parse_scene_text(p + "flat_turns = 2\nturns = 2\n", "t"));
+  }
+  SECTION("a membrane as wide as the lumen") {
+    const SceneError base = error_of(lumen + "membrane_width_base_mm = 2.1\n");
+    check_error(base, "cochlea.membrane_width_base_mm", 14);
+    CHECK(std::string(base.what()).find("width_to_height * lumen_height_base_mm = 2.048 mm") !=
+          std::string::npos);
+    // At the apex (900 deg) the lumen is 1.6 * (0.6 + 0.68 exp(-900 / 203)) = 0.9729 mm wide.
+    const SceneError apex = error_of(lumen + "membrane_width_apex_mm = 0.975\n");
+    check_error(apex, "cochlea.membrane_width_apex_mm", 14);
+    CHECK(std::string(apex.what()).find("(900 deg)") != std::string::npos);
+    CHECK(std::string(apex.what()).find("= 0.9729") != std::string::npos);
+    CHECK_NOTHROW(parse_scene_text(lumen + "membrane_width_apex_mm = 0.972\n", "t"));
+    // A membrane narrowing toward the apex, fine at both ends but not in between, where the lumen
+    // has already shrunk: at 400 deg the lumen is 1.6 * (0.2 + 1.08 exp(-4)) = 0.352 mm wide and
+    // the membrane 0.9 - 0.6 * 400 / 900 = 0.633 mm; at the apex 0.3202 against 0.3 mm.
+    const SceneError middle = error_of(p + "width_to_height = 1.6\n"         // 9
+                                           "lumen_height_base_mm = 1.28\n"   // 10
+                                           "lumen_height_apex_mm = 0.2\n"    // 11
+                                           "lumen_height_decay_deg = 100\n"  // 12
+                                           "turns = 2.5\n"                   // 13
+                                           "membrane_width_base_mm = 0.9\n"  // 14
+                                           "membrane_width_apex_mm = 0.3\n");
+    check_error(middle, "cochlea.membrane_width_base_mm", 14);
+    CHECK(std::string(middle.what()).find("not narrower than the lumen") != std::string::npos);
+  }
 }
