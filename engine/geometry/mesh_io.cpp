@@ -423,11 +423,14 @@ TriangleMesh load_mesh(const std::string& path, const MeshPlacement& placement, 
                               ? std::string("no triangles")
                               : fmt::format("no triangles (only {} points or lines)", merger.non_triangles_dropped()));
   }
-  const int degenerate_dropped = check_and_clean(mesh, path);
-  remove_unreferenced_vertices(mesh);
+  int degenerate_dropped = check_and_clean(mesh, path);
   apply_placement(mesh, placement);
   // A huge scale can overflow a finite file to infinity.
   require_valid_indices_and_coordinates(mesh, path);
+  // Rounding in the placement can collapse a sliver to zero area (a near-duplicate vertex of a
+  // real segmentation lands on its neighbour once 10 mm are added): drop those too.
+  degenerate_dropped += check_and_clean(mesh, path);
+  remove_unreferenced_vertices(mesh);
 
   std::vector<std::string> warnings;
   if (lower_extension(path) == ".obj") {

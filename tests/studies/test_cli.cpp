@@ -1,10 +1,14 @@
 // The `cisim` command line as a user meets it: the built-in example, bad input, exit codes,
 // and no half-written output.
+#include "engine/geometry/mesh_io.hpp"
+#include "engine/geometry/parametric_cochlea.hpp"
 #include "studies/io/h5_file.hpp"
 #include "tests/support/cli_runner.hpp"
+#include "tests/support/shared_data.hpp"
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -104,4 +108,72 @@ max_step_cuts = 1
   REQUIRE(std::filesystem::exists(run.output_path));
   cisim::h5::Reader h5(run.output_path);
   CHECK(h5.read_string_attribute("/", "status").rfind("failed: Newton failed", 0) == 0);
+}
+
+TEST_CASE("cisim geometry exports the built-in cochlea's wall and membrane", "[cli][geometry]") {
+  TempDir dir;
+  for (const std::string name : {"cochlea.stl", "cochlea.obj", "cochlea.ply"}) {
+    std::string log;
+    REQUIRE(run_command("geometry -o " + name, dir, &log) == 0);
+    INFO(log);
+    // The log gives the fitted dimensions with units.
+    CHECK(log.find("basal-turn diameter A 9.000 mm") != std::string::npos);
+    CHECK(log.find("duct length 34.7") != std::string::npos);
+    const cisim::CochleaModel model = cisim::generate_cochlea(cisim::CochleaSpec{});
+    const cisim::TriangleMesh back = cisim::load_mesh(dir.file(name));
+    // One file holds both meshes; loading welds the membrane's edge nodes onto the wall's, and
+    // the membrane's interior nodes at the apex onto the cap's copies of them.
+    CHECK(back.triangle_count() == model.wall.triangle_count() + model.membrane.triangle_count());
+    const int shared_edge_nodes = 2 * static_cast<int>(model.rings.size()) +
+                                  cisim::CochleaSpec{}.membrane_segments_across - 1;
+    CHECK(back.vertex_count() ==
+          model.wall.vertex_count() + model.membrane.vertex_count() - shared_edge_nodes);
+  }
+}
+
+TEST_CASE("cisim geometry refuses bad cochlea parameters and a bad format, writing nothing",
+          "[cli][geometry]") {
+  TempDir dir;
+  std::ofstream(dir.file("flat.toml")) << "[implant]\nelements = 4\n[[implant.sections]]\nlength_mm = 20\n"
+                                          "diameter_start_mm = 0.5\nyoungs_modulus_MPa = 250\npoisson_ratio = 0.3\n"
+                                          "[cochlea]\nheight_mm = 0\n";
+  std::string log;
+  CHECK(run_command("geometry flat.toml -o flat.stl", dir, &log) == 2);
+  CHECK(log.find("flat.toml") != std::string::npos);
+  CHECK(log.find("cuts into the turn") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir.file("flat.stl")));
+  CHECK(run_command("geometry -o cochlea.vtk", dir, &log) == 2);
+  CHECK(log.find("unknown mesh format") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir.file("cochlea.vtk")));
+}
+
+TEST_CASE("cisim geometry loads a patient's meshes placed by the scene", "[cli][geometry]") {
+  const auto wall = cisim::test::shared_data_file("beamadapter-cochlea/cochlea_wall.obj");
+  const auto membrane = cisim::test::shared_data_file("beamadapter-cochlea/basilar_membrane.obj");
+  if (!wall || !membrane) return;
+  TempDir dir;
+  // The scene BeamAdapter ships with these meshes starts the wire at (-3, 1.5, 0.3) and pushes it
+  // along +x (SOURCE.md); here the meshes are also moved 10 mm along z.
+  std::ofstream(dir.file("patient.toml"))
+      << "[implant]\nelements = 4\n[[implant.sections]]\nlength_mm = 20\ndiameter_start_mm = 0.5\n"
+         "youngs_modulus_MPa = 250\npoisson_ratio = 0.3\n[cochlea]\nsource = \"mesh\"\n"
+      << "wall_mesh = \"" << *wall << "\"\nmembrane_mesh = \"" << *membrane << "\"\n"
+      << "mesh_translation_mm = [0, 0, 10]\nentry_point_mm = [-3, 1.5, 0.3]\nentry_tangent = [1, 0, 0]\n";
+  std::string log;
+  REQUIRE(run_command("geometry patient.toml -o patient.obj", dir, &log) == 0);
+  INFO(log);
+  CHECK(log.find("wall: 4986 vertices, 10241 triangles") != std::string::npos);
+  CHECK(log.find("membrane: 698 vertices, 1176 triangles") != std::string::npos);
+  CHECK(log.find("entry point [-3.0000, 1.5000, 10.3000] mm") != std::string::npos);
+  // Reading goes through assimp's single-precision floats. The original file, near z = 1 mm,
+  // keeps every sliver of the segmented wall apart; the export, shifted to z near 10 mm where a
+  // float's step is 1e-6 mm, collapses one of them to zero area, and loading drops it.
+  cisim::MeshLoadReport report;
+  const cisim::TriangleMesh back = cisim::load_mesh(dir.file("patient.obj"), {}, &report);
+  CHECK(report.degenerate_dropped == 1);
+  CHECK(back.triangle_count() == 10241 + 1176 - 1);
+  // SOURCE.md: the wall's z runs from -4.28 to 1.47 before the move.
+  double z_min = 1e300;
+  for (const auto& v : back.vertices_mm) z_min = std::min(z_min, v.z());
+  CHECK(z_min == Approx(10.0 - 4.282963).margin(1e-5));
 }

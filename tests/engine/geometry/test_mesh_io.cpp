@@ -4,6 +4,7 @@
 #include "engine/geometry/mesh_io.hpp"
 
 #include "tests/support/cli_runner.hpp"
+#include "tests/support/shared_data.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -29,16 +30,7 @@ using cisim::MeshLoadReport;
 using cisim::MeshPlacement;
 using cisim::TriangleMesh;
 using cisim::test::TempDir;
-
-/// Path of a file under ../shared/data; nullopt (after a WARN) if absent, a failure if CI=true.
-std::optional<std::string> shared_data_file(const std::string& relative) {
-  const std::string path = std::string(CISIM_SHARED_DIR) + "/data/" + relative;
-  if (std::filesystem::exists(path)) return path;
-  const char* ci = std::getenv("CI");
-  if (ci != nullptr && std::string(ci) == "true") FAIL("shared test data missing: " << path);
-  WARN("shared test data missing, test skipped: " << path);
-  return std::nullopt;
-}
+using cisim::test::shared_data_file;
 
 /// Writes text to a file and returns its path.
 std::string write_text(const TempDir& dir, const std::string& name, const std::string& text) {
