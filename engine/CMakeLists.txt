@@ -3,6 +3,7 @@ add_library(cisim_engine
   scene/default_scene.cpp
   beam/beam_model.cpp
   beam/static_solver.cpp
+  contact/coulomb_pgs.cpp
   geometry/cochlea.cpp
   geometry/mesh_io.cpp
   geometry/parametric_cochlea.cpp

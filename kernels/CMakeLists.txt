@@ -1,6 +1,7 @@
 add_library(cisim_kernels
   beam_element.cpp
   block_tridiagonal.cpp
+  block_tridiagonal_inverse.cpp
   closest_point_triangle.cpp
 )
 target_include_directories(cisim_kernels PUBLIC ${PROJECT_SOURCE_DIR})

@@ -3,9 +3,11 @@ include(Catch)
 add_executable(cisim_tests
   kernels/test_beam_element.cpp
   kernels/test_block_tridiagonal.cpp
+  kernels/test_block_tridiagonal_inverse.cpp
   kernels/test_closest_point_triangle.cpp
   engine/scene/test_scene_toml.cpp
   engine/beam/test_static_solver.cpp
+  engine/contact/test_coulomb_pgs.cpp
   engine/geometry/test_mesh_io.cpp
   engine/geometry/test_parametric_cochlea.cpp
   engine/geometry/test_surface_index.cpp

@@ -1,0 +1,1 @@
+// placeholder: filled in by the contact issue's work in progress
