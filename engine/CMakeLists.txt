@@ -2,6 +2,7 @@ add_library(cisim_engine
   scene/scene_toml.cpp
   scene/default_scene.cpp
   beam/beam_model.cpp
+  beam/beam_workspace.cpp
   beam/static_solver.cpp
   contact/coulomb_pgs.cpp
   geometry/cochlea.cpp

@@ -43,6 +43,9 @@ struct BaseSpec {
 struct LoadSpec {
   Eigen::Vector3d tip_force_N = Eigen::Vector3d::Zero();
   Eigen::Vector3d tip_moment_N_mm = Eigen::Vector3d::Zero();
+  /// The clamp moves by this much, in proportion to the load factor (a push or a pull of the
+  /// base while its orientation stays).
+  Eigen::Vector3d base_displacement_mm = Eigen::Vector3d::Zero();
   int steps = 1;
 };
 
@@ -54,6 +57,18 @@ struct SolverSpec {
                                       ///< below sqrt(residual_tolerance): the rounding floor
   int max_iterations = 30;            ///< Newton iterations per load step before a cut
   int max_step_cuts = 12;             ///< halvings of one load increment before giving up
+};
+
+/// Contact of the implant with the walls (the scene's [cochlea] meshes): Signorini's law with
+/// Coulomb friction, solved by projected Gauss-Seidel on the Delassus operator.
+struct ContactSpec {
+  double friction = 0.0;             ///< Coulomb coefficient mu >= 0; 0: no tangential rows at all
+  double margin_mm = 0.1;            ///< walls are searched within the local radius plus this
+  double point_spacing = 1.0;        ///< collision points at most this many local radii apart, > 0
+  double tolerance = 1e-8;           ///< complementarity residual of the contact solve (relative)
+  int max_iterations = 1000;         ///< Gauss-Seidel sweeps per contact solve
+  std::string mode = "coupled";      ///< "coupled": contact and Newton iterate to convergence;
+                                     ///< "single_linearisation": one of each per load step
 };
 
 /// The cochlea: the built-in parametric model, or wall (and membrane) meshes from files.
@@ -107,6 +122,8 @@ struct BeamScene {
   SolverSpec solver;
   bool has_cochlea = false;  ///< whether the scene has a [cochlea] table
   CochleaSpec cochlea;       ///< its values (defaults when absent)
+  bool has_contact = false;  ///< whether the scene has a [contact] table (needs a [cochlea])
+  ContactSpec contact;       ///< its values (defaults when absent)
 };
 
 /// A scene the parser refused: says the file, line, column and key.
