@@ -89,6 +89,9 @@ BeamModel build_beam_model(const ImplantSpec& implant, const BaseSpec& base) {
       el.torsion_stiffness_N_mm2.push_back(shear_modulus * 2.0 * inertia);
       el.bending_stiffness_N_mm2.push_back(sec.youngs_modulus_MPa * inertia);
       el.diameter_mm.push_back(d);
+      const double taper_mm = sec.diameter_end_mm - sec.diameter_start_mm;
+      el.diameter_start_mm.push_back(sec.diameter_start_mm + taper_mm * j / counts[k]);
+      el.diameter_end_mm.push_back(sec.diameter_start_mm + taper_mm * (j + 1) / counts[k]);
       el.mass_kg.push_back(sec.density_kg_m3 * area * h * 1e-9);  // mm^3 -> m^3
 
       // Rest configuration: integrate the section's constant rest curvature exactly in rotation;

@@ -32,6 +32,8 @@ struct BeamElements {
   std::array<std::vector<double>, 3> rest_force_strain;    ///< Gamma0 (material frame), 1
   std::array<std::vector<double>, 3> rest_curvature_1_mm;  ///< kappa0 (material frame)
   std::vector<double> diameter_mm;              ///< at the element's midpoint
+  std::vector<double> diameter_start_mm;        ///< at its base end (node e), for contact radii
+  std::vector<double> diameter_end_mm;          ///< at its tip end (node e + 1)
   std::vector<double> mass_kg;                  ///< rho A L0, for later dynamics
   int count() const { return static_cast<int>(rest_length_mm.size()); }
 };

@@ -35,6 +35,7 @@ normal = [0.0, 1.0, 0.0]           # fixes the cross-section's roll (made orthog
 [load]
 tip_force_N = [0.0, 0.002, 0.0]    # 2 mN lateral force, fixed in space
 tip_moment_N_mm = [0.0, 0.0, 0.0]
+base_displacement_mm = [0.0, 0.0, 0.0]  # moves the clamp, in proportion to the load (a push)
 steps = 10                         # equal load increments
 
 [solver]

@@ -178,6 +178,7 @@ const std::vector<KeySpec>& root_specs() {
       {"load", Kind::Table, Dimension::None, Presence::Optional},
       {"solver", Kind::Table, Dimension::None, Presence::Optional},
       {"cochlea", Kind::Table, Dimension::None, Presence::Optional},
+      {"contact", Kind::Table, Dimension::None, Presence::Optional},
   };
   return specs;
 }
@@ -224,6 +225,8 @@ const std::vector<KeySpec>& load_specs() {
   static const std::vector<KeySpec> specs{
       {"tip_force", Kind::Vector3, Dimension::Force, Presence::Default, Vec3{0, 0, 0}},
       {"tip_moment", Kind::Vector3, Dimension::Moment, Presence::Default, Vec3{0, 0, 0}},
+      // The clamp's displacement at load factor 1 (its orientation stays).
+      {"base_displacement", Kind::Vector3, Dimension::Length, Presence::Default, Vec3{0, 0, 0}},
       {"steps", Kind::Integer, Dimension::None, Presence::Default, std::int64_t{1}, at_least(1),
        int_cap},
   };
@@ -328,6 +331,37 @@ const std::vector<KeySpec>& cochlea_specs() {
       all.insert(all.end(), part->begin(), part->end());
     return all;
   }();
+  return specs;
+}
+
+/// The struct's defaults, which the contact's specs take as their fallbacks.
+const ContactSpec& contact_defaults() {
+  static const ContactSpec defaults;
+  return defaults;
+}
+
+/// The values [contact]'s mode accepts.
+constexpr std::array<std::string_view, 2> contact_modes{"coupled", "single_linearisation"};
+
+/// [contact]
+const std::vector<KeySpec>& contact_specs() {
+  const ContactSpec& d = contact_defaults();
+  static const std::vector<KeySpec> specs{
+      // Coulomb's coefficient; measured ones for electrode arrays on the cochlea's walls are
+      // below 1, so 10 is far beyond any use, short of a typo.
+      {"friction", Kind::Number, Dimension::None, Presence::Default, d.friction, at_least(0),
+       at_most(10)},
+      {"margin", Kind::Number, Dimension::Length, Presence::Default, d.margin_mm, at_least(0)},
+      // In local radii: at most 1, so that no wall slips between two collision points.
+      {"point_spacing", Kind::Number, Dimension::None, Presence::Default, d.point_spacing,
+       above(0), at_most(1)},
+      {"tolerance", Kind::Number, Dimension::None, Presence::Default, d.tolerance, above(0),
+       below(1)},
+      {"max_iterations", Kind::Integer, Dimension::None, Presence::Default,
+       std::int64_t{d.max_iterations}, at_least(1), int_cap},
+      // One of contact_modes: read_contact checks.
+      {"mode", Kind::Text, Dimension::None, Presence::Default, d.mode},
+  };
   return specs;
 }
 
@@ -726,6 +760,7 @@ LoadSpec read_load(const toml::table& table, const Source& src) {
   LoadSpec load;
   load.tip_force_N = f.vector("tip_force");
   load.tip_moment_N_mm = f.vector("tip_moment");
+  load.base_displacement_mm = f.vector("base_displacement");
   load.steps = f.integer("steps");
   return load;
 }
@@ -921,6 +956,25 @@ CochleaSpec read_cochlea(const toml::table& table, const Source& src) {
   return c;
 }
 
+/// Fills the contact settings from [contact].
+ContactSpec read_contact(const toml::table& table, const Source& src) {
+  const Fields f = read_fields(table, contact_specs(), "contact", src);
+  ContactSpec c;
+  c.friction = f.number("friction");
+  c.margin_mm = f.number("margin");
+  c.point_spacing = f.number("point_spacing");
+  c.tolerance = f.number("tolerance");
+  c.max_iterations = f.integer("max_iterations");
+  c.mode = f.text("mode");
+  if (std::find(contact_modes.begin(), contact_modes.end(), c.mode) == contact_modes.end()) {
+    const Field& mode = f.at("mode");
+    fail(src, mode.at, mode.key,
+         fmt::format("must be \"{}\" or \"{}\", got \"{}\"", contact_modes[0], contact_modes[1],
+                     c.mode));
+  }
+  return c;
+}
+
 /// An optional table, or an empty one (all defaults) positioned at its parent.
 const toml::table& table_or_empty(const toml::table* given) {
   static const toml::table empty;
@@ -940,6 +994,15 @@ BeamScene read_scene(const toml::table& root, const Source& src) {
   if (const toml::table* cochlea = f.table("cochlea")) {
     scene.has_cochlea = true;
     scene.cochlea = read_cochlea(*cochlea, src);
+  }
+  if (const toml::table* contact = f.table("contact")) {
+    scene.has_contact = true;
+    scene.contact = read_contact(*contact, src);
+    // Contact is with the cochlea's walls: without them it would silently do nothing. Reported
+    // at the table itself (its '['), as a missing key of it would be.
+    if (!scene.has_cochlea)
+      fail(src, contact->source().begin, f.at("contact").key,
+           "[contact] needs walls: add a [cochlea] table");
   }
   return scene;
 }
@@ -979,6 +1042,45 @@ std::string toml_string(std::string_view text) {
     }
   }
   return out + "\"";
+}
+
+/// The [cochlea] table: only the keys of its source (the parser refuses the other source's);
+/// paths as resolved.
+std::string cochlea_toml(const CochleaSpec& c) {
+  std::string out = "\n[cochlea]\n";
+  out += fmt::format("source = {}\n", toml_string(c.source));
+  if (c.source == "mesh") {
+    out += fmt::format("wall_mesh = {}\n", toml_string(c.wall_mesh));
+    if (!c.membrane_mesh.empty())
+      out += fmt::format("membrane_mesh = {}\n", toml_string(c.membrane_mesh));
+    out += fmt::format("mesh_scale = {}\n", toml_float(c.mesh_scale));
+    out += fmt::format("mesh_rotation_axis = {}\n", toml_vector(c.mesh_rotation_axis));
+    out += fmt::format("mesh_rotation_deg = {}\n", toml_float(c.mesh_rotation_deg));
+    out += fmt::format("mesh_translation_mm = {}\n", toml_vector(c.mesh_translation_mm));
+    out += fmt::format("flip_winding = {}\n", c.flip_winding);
+    out += fmt::format("entry_point_mm = {}\n", toml_vector(c.entry_point_mm));
+    out += fmt::format("entry_tangent = {}\n", toml_vector(c.entry_tangent));
+    out += fmt::format("modiolar_axis = {}\n", toml_vector(c.modiolar_axis));
+    return out;
+  }
+  out += fmt::format("basal_diameter_mm = {}\n", toml_float(c.basal_diameter_mm));
+  out += fmt::format("duct_length_mm = {}\n", toml_float(c.duct_length_mm));
+  out += fmt::format("turns = {}\n", toml_float(c.turns));
+  out += fmt::format("height_mm = {}\n", toml_float(c.height_mm));
+  out += fmt::format("flat_turns = {}\n", toml_float(c.flat_turns));
+  out += fmt::format("lumen_height_base_mm = {}\n", toml_float(c.lumen_height_base_mm));
+  out += fmt::format("lumen_height_apex_mm = {}\n", toml_float(c.lumen_height_apex_mm));
+  out += fmt::format("lumen_height_decay_deg = {}\n", toml_float(c.lumen_height_decay_deg));
+  out += fmt::format("width_to_height = {}\n", toml_float(c.width_to_height));
+  out += fmt::format("ovoid = {}\n", toml_float(c.ovoid));
+  out += fmt::format("membrane_width_base_mm = {}\n", toml_float(c.membrane_width_base_mm));
+  out += fmt::format("membrane_width_apex_mm = {}\n", toml_float(c.membrane_width_apex_mm));
+  out += fmt::format("hook_length_mm = {}\n", toml_float(c.hook_length_mm));
+  out += fmt::format("scale = {}\n", toml_float(c.scale));
+  out += fmt::format("segments_per_turn = {}\n", c.segments_per_turn);
+  out += fmt::format("segments_around = {}\n", c.segments_around);
+  out += fmt::format("membrane_segments_across = {}\n", c.membrane_segments_across);
+  return out;
 }
 
 /// Parses TOML text and builds the scene; `src` says where it came from.
@@ -1059,6 +1161,7 @@ std::string to_toml(const BeamScene& scene) {
   out += "\n[load]\n";
   out += fmt::format("tip_force_N = {}\n", toml_vector(scene.load.tip_force_N));
   out += fmt::format("tip_moment_N_mm = {}\n", toml_vector(scene.load.tip_moment_N_mm));
+  out += fmt::format("base_displacement_mm = {}\n", toml_vector(scene.load.base_displacement_mm));
   out += fmt::format("steps = {}\n", scene.load.steps);
 
   out += "\n[solver]\n";
@@ -1067,42 +1170,18 @@ std::string to_toml(const BeamScene& scene) {
   out += fmt::format("max_iterations = {}\n", scene.solver.max_iterations);
   out += fmt::format("max_step_cuts = {}\n", scene.solver.max_step_cuts);
 
-  if (!scene.has_cochlea) return out;
-  // Only the keys of its source (the parser refuses the other source's); paths as resolved.
-  const CochleaSpec& c = scene.cochlea;
-  out += "\n[cochlea]\n";
-  out += fmt::format("source = {}\n", toml_string(c.source));
-  if (c.source == "mesh") {
-    out += fmt::format("wall_mesh = {}\n", toml_string(c.wall_mesh));
-    if (!c.membrane_mesh.empty())
-      out += fmt::format("membrane_mesh = {}\n", toml_string(c.membrane_mesh));
-    out += fmt::format("mesh_scale = {}\n", toml_float(c.mesh_scale));
-    out += fmt::format("mesh_rotation_axis = {}\n", toml_vector(c.mesh_rotation_axis));
-    out += fmt::format("mesh_rotation_deg = {}\n", toml_float(c.mesh_rotation_deg));
-    out += fmt::format("mesh_translation_mm = {}\n", toml_vector(c.mesh_translation_mm));
-    out += fmt::format("flip_winding = {}\n", c.flip_winding);
-    out += fmt::format("entry_point_mm = {}\n", toml_vector(c.entry_point_mm));
-    out += fmt::format("entry_tangent = {}\n", toml_vector(c.entry_tangent));
-    out += fmt::format("modiolar_axis = {}\n", toml_vector(c.modiolar_axis));
-    return out;
+  if (scene.has_cochlea) out += cochlea_toml(scene.cochlea);
+
+  if (scene.has_contact) {
+    const ContactSpec& c = scene.contact;
+    out += "\n[contact]\n";
+    out += fmt::format("friction = {}\n", toml_float(c.friction));
+    out += fmt::format("margin_mm = {}\n", toml_float(c.margin_mm));
+    out += fmt::format("point_spacing = {}\n", toml_float(c.point_spacing));
+    out += fmt::format("tolerance = {}\n", toml_float(c.tolerance));
+    out += fmt::format("max_iterations = {}\n", c.max_iterations);
+    out += fmt::format("mode = {}\n", toml_string(c.mode));
   }
-  out += fmt::format("basal_diameter_mm = {}\n", toml_float(c.basal_diameter_mm));
-  out += fmt::format("duct_length_mm = {}\n", toml_float(c.duct_length_mm));
-  out += fmt::format("turns = {}\n", toml_float(c.turns));
-  out += fmt::format("height_mm = {}\n", toml_float(c.height_mm));
-  out += fmt::format("flat_turns = {}\n", toml_float(c.flat_turns));
-  out += fmt::format("lumen_height_base_mm = {}\n", toml_float(c.lumen_height_base_mm));
-  out += fmt::format("lumen_height_apex_mm = {}\n", toml_float(c.lumen_height_apex_mm));
-  out += fmt::format("lumen_height_decay_deg = {}\n", toml_float(c.lumen_height_decay_deg));
-  out += fmt::format("width_to_height = {}\n", toml_float(c.width_to_height));
-  out += fmt::format("ovoid = {}\n", toml_float(c.ovoid));
-  out += fmt::format("membrane_width_base_mm = {}\n", toml_float(c.membrane_width_base_mm));
-  out += fmt::format("membrane_width_apex_mm = {}\n", toml_float(c.membrane_width_apex_mm));
-  out += fmt::format("hook_length_mm = {}\n", toml_float(c.hook_length_mm));
-  out += fmt::format("scale = {}\n", toml_float(c.scale));
-  out += fmt::format("segments_per_turn = {}\n", c.segments_per_turn);
-  out += fmt::format("segments_around = {}\n", c.segments_around);
-  out += fmt::format("membrane_segments_across = {}\n", c.membrane_segments_across);
   return out;
 }
 

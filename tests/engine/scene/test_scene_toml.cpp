@@ -92,6 +92,7 @@ void check_identical(const BeamScene& a, const BeamScene& b) {
   CHECK(same_bits(a.base.normal, b.base.normal));
   CHECK(same_bits(a.load.tip_force_N, b.load.tip_force_N));
   CHECK(same_bits(a.load.tip_moment_N_mm, b.load.tip_moment_N_mm));
+  CHECK(same_bits(a.load.base_displacement_mm, b.load.base_displacement_mm));
   CHECK(a.load.steps == b.load.steps);
   CHECK(same_bits(a.solver.residual_tolerance, b.solver.residual_tolerance));
   CHECK(same_bits(a.solver.increment_tolerance, b.solver.increment_tolerance));
@@ -128,6 +129,13 @@ void check_identical(const BeamScene& a, const BeamScene& b) {
   CHECK(same_bits(x.entry_point_mm, y.entry_point_mm));
   CHECK(same_bits(x.entry_tangent, y.entry_tangent));
   CHECK(same_bits(x.modiolar_axis, y.modiolar_axis));
+  CHECK(a.has_contact == b.has_contact);
+  CHECK(same_bits(a.contact.friction, b.contact.friction));
+  CHECK(same_bits(a.contact.margin_mm, b.contact.margin_mm));
+  CHECK(same_bits(a.contact.point_spacing, b.contact.point_spacing));
+  CHECK(same_bits(a.contact.tolerance, b.contact.tolerance));
+  CHECK(a.contact.max_iterations == b.contact.max_iterations);
+  CHECK(a.contact.mode == b.contact.mode);
 }
 
 /// Checks that a cochlea has every default of CochleaSpec (the same bits).
@@ -135,6 +143,14 @@ void check_default_cochlea(const CochleaSpec& c) {
   BeamScene expected;
   BeamScene got;
   got.cochlea = c;
+  check_identical(got, expected);
+}
+
+/// Checks that a contact has every default of ContactSpec (the same bits).
+void check_default_contact(const ContactSpec& c) {
+  BeamScene expected;
+  BeamScene got;
+  got.contact = c;
   check_identical(got, expected);
 }
 
@@ -168,6 +184,7 @@ normal = [0.3, -1, 0.7]
 [load]
 tip_force_mN = [0.1, 0.2, -0.3]
 tip_moment_mN_mm = [0.01, 0, 0]
+base_displacement_um = [100, -0.0, 33.3]
 steps = 3
 [solver]
 residual_tolerance = 3e-9
@@ -206,6 +223,18 @@ const std::string mesh_cochlea =
     "entry_point_mm = [1, 2, 3]\n"             // 11
     "entry_tangent = [0, 2, 0]\n";             // 12
 
+/// The walls a [contact] needs, and a [contact] with every key, one in another unit; appended
+/// to minimal_scene, so [cochlea] is on line 8 and [contact] on line 9.
+const std::string walls_and_contact =
+    "[cochlea]\n"                              // 8
+    "[contact]\n"                              // 9
+    "friction = 0.3\n"                         // 10
+    "margin_um = 33.3\n"                       // 11
+    "point_spacing = 0.7\n"                    // 12
+    "tolerance = 3e-10\n"                      // 13
+    "max_iterations = 250\n"                   // 14
+    "mode = \"single_linearisation\"\n";        // 15
+
 }  // namespace
 
 TEST_CASE("the built-in scene parses with the documented values", "[scene]") {
@@ -233,6 +262,8 @@ TEST_CASE("the built-in scene parses with the documented values", "[scene]") {
   CHECK(s.solver.increment_tolerance == 1e-12);
   CHECK(s.solver.max_iterations == 30);
   CHECK(s.solver.max_step_cuts == 12);
+  CHECK(s.load.base_displacement_mm == Eigen::Vector3d::Zero());
+  CHECK_FALSE(s.has_contact);
 }
 
 TEST_CASE("optional keys and tables take their defaults", "[scene]") {
@@ -247,6 +278,7 @@ TEST_CASE("optional keys and tables take their defaults", "[scene]") {
   CHECK(s.base.normal == Eigen::Vector3d::UnitY());
   CHECK(s.load.steps == 1);
   CHECK(s.load.tip_force_N == Eigen::Vector3d::Zero());
+  CHECK(s.load.base_displacement_mm == Eigen::Vector3d::Zero());
   CHECK(s.solver.residual_tolerance == 1e-8);
   CHECK(s.solver.increment_tolerance == 1e-12);
   CHECK(s.solver.max_iterations == 30);
@@ -272,6 +304,15 @@ TEST_CASE("alternative units convert to the engine's", "[scene]") {
   CHECK(s.base.position_mm.isApprox(Eigen::Vector3d(1.0, -2.0, 0.3)));
   CHECK(s.load.tip_force_N.isApprox(Eigen::Vector3d(1e-4, 2e-4, -3e-4)));
   CHECK(s.load.tip_moment_N_mm[0] == Approx(1e-5));
+  CHECK(s.load.base_displacement_mm.isApprox(Eigen::Vector3d(0.1, 0.0, 0.0333)));
+  CHECK(std::signbit(s.load.base_displacement_mm[1]));
+
+  const BeamScene push = parse_scene_text(minimal_scene + "[load]\nbase_displacement_mm = [2, 0, -1]\n",
+                                          "test.toml");
+  CHECK(push.load.base_displacement_mm == Eigen::Vector3d(2.0, 0.0, -1.0));
+  const BeamScene metres = parse_scene_text(minimal_scene + "[load]\nbase_displacement_m = [0.002, 0, 0]\n",
+                                            "test.toml");
+  CHECK(metres.load.base_displacement_mm[0] == Approx(2.0));
 
   const BeamScene m = parse_scene_text(replaced("youngs_modulus_MPa = 100", "youngs_modulus_MPa = 1") +
                                            "[load]\ntip_moment_N_m = [0, 0, 0.002]\n",
@@ -309,6 +350,7 @@ TEST_CASE("printing and reparsing gives the same scene bit for bit", "[scene]") 
     const std::string text = to_toml(s);
     INFO(text);
     CHECK(text.find("_um") == std::string::npos);  // canonical units only
+    CHECK(text.find("\nbase_displacement_mm = [") != std::string::npos);
     const BeamScene again = parse_scene_text(text, "alt.toml");
     check_identical(again, s);
     check_identical(parse_scene_text(to_toml(again), "alt.toml"), s);
@@ -409,6 +451,10 @@ TEST_CASE("a known quantity in an unknown unit is refused", "[scene]") {
   CHECK(std::string(bare.what()).find("wrong unit") != std::string::npos);
 
   check_error(error_of(minimal_scene + "[load]\ntip_force_kN = [0, 0, 1]\n"), "load.tip_force_kN", 9);
+  const SceneError push = error_of(minimal_scene + "[load]\nbase_displacement_cm = [0, 0, 1]\n");
+  check_error(push, "load.base_displacement_cm", 9);
+  CHECK(std::string(push.what()).find("give it as base_displacement_mm, base_displacement_um or "
+                                      "base_displacement_m") != std::string::npos);
 }
 
 TEST_CASE("the same quantity in two units is refused", "[scene]") {
@@ -470,6 +516,12 @@ TEST_CASE("values out of range are refused", "[scene]") {
   check_error(error_of(replaced("elements = 4", "elements = 0")), "implant.elements", 2);
   check_error(error_of(replaced("elements = 4", "elements = 100001")), "implant.elements", 2);
   check_error(error_of(minimal_scene + "[base]\nposition_mm = [0, inf, 0]\n"), "base.position_mm", 9);
+  check_error(error_of(minimal_scene + "[load]\nbase_displacement_mm = [0, 0, nan]\n"),
+              "load.base_displacement_mm", 9);
+  check_error(error_of(minimal_scene + "[load]\nbase_displacement_um = [-inf, 0, 0]\n"),
+              "load.base_displacement_um", 9);
+  check_error(error_of(minimal_scene + "[load]\nbase_displacement_mm = [1, 0]\n"),
+              "load.base_displacement_mm", 9);
   check_error(error_of(minimal_scene + "[load]\nsteps = 0\n"), "load.steps", 9);
   check_error(error_of(minimal_scene + "[load]\nsteps = 3000000000\n"), "load.steps", 9);
   check_error(error_of(minimal_scene + "[solver]\nresidual_tolerance = 0\n"), "solver.residual_tolerance", 9);
@@ -822,5 +874,133 @@ TEST_CASE("a parametric cochlea whose parts do not fit together is refused", "[s
                                            "membrane_width_apex_mm = 0.3\n");
     check_error(middle, "cochlea.membrane_width_base_mm", 14);
     CHECK(std::string(middle.what()).find("not narrower than the lumen") != std::string::npos);
+  }
+}
+
+TEST_CASE("a [contact] table parses into its values, in the engine's units", "[scene]") {
+  const BeamScene s = parse_scene_text(minimal_scene + walls_and_contact, "test.toml");
+  REQUIRE(s.has_contact);
+  CHECK(s.has_cochlea);
+  const ContactSpec& c = s.contact;
+  CHECK(c.friction == 0.3);
+  CHECK(c.margin_mm == Approx(0.0333));
+  CHECK(c.point_spacing == 0.7);
+  CHECK(c.tolerance == 3e-10);
+  CHECK(c.max_iterations == 250);
+  CHECK(c.mode == "single_linearisation");
+
+  const BeamScene mm = parse_scene_text(minimal_scene + "[cochlea]\n[contact]\nmargin_mm = 0.25\n"
+                                        "mode = \"coupled\"\nfriction = 0\n",
+                                        "test.toml");
+  CHECK(mm.contact.margin_mm == 0.25);
+  CHECK(mm.contact.mode == "coupled");
+  CHECK(mm.contact.friction == 0.0);
+  // The limits themselves are accepted.
+  CHECK_NOTHROW(parse_scene_text(minimal_scene + "[cochlea]\n[contact]\nfriction = 10\n"
+                                 "point_spacing = 1\nmargin_mm = 0\nmax_iterations = 1\n",
+                                 "t"));
+  // The tables in either order: the check is on the scene, not on the file's order.
+  const BeamScene swapped = parse_scene_text(minimal_scene + "[contact]\nfriction = 0.2\n[cochlea]\n",
+                                             "test.toml");
+  CHECK(swapped.has_contact);
+  CHECK(swapped.contact.friction == 0.2);
+}
+
+TEST_CASE("an absent [contact] or absent keys take ContactSpec's defaults", "[scene]") {
+  const BeamScene none = parse_scene_text(minimal_scene + "[cochlea]\n", "test.toml");
+  CHECK_FALSE(none.has_contact);
+  check_default_contact(none.contact);
+  CHECK(to_toml(none).find("[contact]") == std::string::npos);
+
+  const BeamScene empty = parse_scene_text(minimal_scene + "[cochlea]\n[contact]\n", "test.toml");
+  CHECK(empty.has_contact);
+  check_default_contact(empty.contact);
+  const ContactSpec& c = empty.contact;
+  CHECK(c.friction == 0.0);
+  CHECK(c.margin_mm == 0.1);
+  CHECK(c.point_spacing == 1.0);
+  CHECK(c.tolerance == 1e-8);
+  CHECK(c.max_iterations == 1000);
+  CHECK(c.mode == "coupled");
+}
+
+TEST_CASE("a scene with contact and a base displacement prints and reparses bit for bit", "[scene]") {
+  SECTION("every key, other units and awkward decimals") {
+    const BeamScene s = parse_scene_text(minimal_scene + walls_and_contact +
+                                             "[load]\nbase_displacement_um = [0.1, -0.0, 1e-3]\n",
+                                         "test.toml");
+    CHECK(std::signbit(s.load.base_displacement_mm[1]));
+    const std::string text = to_toml(s);
+    INFO(text);
+    CHECK(text.find("\n[contact]\nfriction = 0.29999999999999999\n") != std::string::npos);
+    CHECK(text.find("margin_mm = ") != std::string::npos);
+    CHECK(text.find("mode = \"single_linearisation\"\n") != std::string::npos);
+    CHECK(text.find("_um") == std::string::npos);  // canonical units only
+    const BeamScene again = parse_scene_text(text, "test.toml");
+    check_identical(again, s);
+    check_identical(parse_scene_text(to_toml(again), "test.toml"), s);
+  }
+  SECTION("an empty table stays a table, with a mesh cochlea") {
+    const BeamScene s = parse_scene_text(minimal_scene + mesh_cochlea + "[contact]\n", "test.toml");
+    const BeamScene again = parse_scene_text(to_toml(s), "test.toml");
+    CHECK(again.has_contact);
+    check_identical(again, s);
+  }
+}
+
+TEST_CASE("bad [contact] keys and values are refused", "[scene]") {
+  const std::string p = minimal_scene + "[cochlea]\n[contact]\n";  // keys from line 10
+
+  SECTION("unknown keys, units and types") {
+    const SceneError typo = error_of(p + "frction = 0.3\n");
+    check_error(typo, "contact.frction", 10);
+    CHECK(std::string(typo.what()).find("did you mean 'friction'?") != std::string::npos);
+    check_error(error_of(p + "stiffness = 1\n"), "contact.stiffness", 10);
+    const SceneError unit = error_of(p + "margin_cm = 0.01\n");
+    check_error(unit, "contact.margin_cm", 10);
+    CHECK(std::string(unit.what()).find("give it as margin_mm, margin_um or margin_m") !=
+          std::string::npos);
+    check_error(error_of(p + "margin = 0.1\n"), "contact.margin", 10);
+    check_error(error_of(p + "friction_mm = 0.1\n"), "contact.friction_mm", 10);
+    check_error(error_of(p + "max_iterations = 10.5\n"), "contact.max_iterations", 10);
+    check_error(error_of(p + "mode = 1\n"), "contact.mode", 10);
+    check_error(error_of(p + "friction = \"0.3\"\n"), "contact.friction", 10);
+    check_error(error_of("contact = 3\n" + minimal_scene + "[cochlea]\n"), "contact", 1);
+  }
+  SECTION("values out of range, NaN and infinity") {
+    const SceneError neg = error_of(p + "friction = -0.1\n");
+    check_error(neg, "contact.friction", 10);
+    CHECK(std::string(neg.what()) ==
+          "test.toml:10:1: contact.friction: must be >= 0 and <= 10, got -0.1");
+    check_error(error_of(p + "friction = 10.5\n"), "contact.friction", 10);
+    check_error(error_of(p + "friction = nan\n"), "contact.friction", 10);
+    const SceneError nan = error_of(p + "margin_mm = nan\n");
+    check_error(nan, "contact.margin_mm", 10);
+    CHECK(std::string(nan.what()).find("must be a finite number") != std::string::npos);
+    check_error(error_of(p + "margin_mm = inf\n"), "contact.margin_mm", 10);
+    const SceneError um = error_of(p + "margin_um = -5\n");
+    check_error(um, "contact.margin_um", 10);
+    CHECK(std::string(um.what()).find("must be >= 0 um, got -5") != std::string::npos);
+    const SceneError coarse = error_of(p + "point_spacing = 1.5\n");
+    check_error(coarse, "contact.point_spacing", 10);
+    CHECK(std::string(coarse.what()).find("must be > 0 and <= 1, got 1.5") != std::string::npos);
+    check_error(error_of(p + "point_spacing = 0\n"), "contact.point_spacing", 10);
+    check_error(error_of(p + "tolerance = 0\n"), "contact.tolerance", 10);
+    check_error(error_of(p + "tolerance = 1\n"), "contact.tolerance", 10);
+    check_error(error_of(p + "max_iterations = 0\n"), "contact.max_iterations", 10);
+    check_error(error_of(p + "max_iterations = 3000000000\n"), "contact.max_iterations", 10);
+  }
+  SECTION("a bad mode names the allowed ones") {
+    const SceneError e = error_of(p + "friction = 0.2\nmode = \"decoupled\"\n");
+    check_error(e, "contact.mode", 11);
+    CHECK(std::string(e.what()) == "test.toml:11:1: contact.mode: must be \"coupled\" or "
+                                   "\"single_linearisation\", got \"decoupled\"");
+  }
+  SECTION("[contact] without [cochlea]: reported at [contact]") {
+    const SceneError e = error_of(minimal_scene + "[contact]\nfriction = 0.2\n");
+    check_error(e, "contact", 8);
+    CHECK(std::string(e.what()) ==
+          "test.toml:8:1: contact: [contact] needs walls: add a [cochlea] table");
+    check_error(error_of(minimal_scene + "[solver]\nmax_iterations = 3\n[contact]\n"), "contact", 10);
   }
 }
