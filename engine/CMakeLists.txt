@@ -4,6 +4,8 @@ add_library(cisim_engine
   beam/beam_model.cpp
   beam/beam_workspace.cpp
   beam/static_solver.cpp
+  contact/collision_points.cpp
+  contact/contact_static_solver.cpp
   contact/coulomb_pgs.cpp
   geometry/cochlea.cpp
   geometry/mesh_io.cpp

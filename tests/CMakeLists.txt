@@ -8,6 +8,7 @@ add_executable(cisim_tests
   engine/scene/test_scene_toml.cpp
   engine/beam/test_static_solver.cpp
   engine/contact/test_coulomb_pgs.cpp
+  engine/contact/test_contact_static.cpp
   engine/geometry/test_mesh_io.cpp
   engine/geometry/test_parametric_cochlea.cpp
   engine/geometry/test_surface_index.cpp

@@ -4,10 +4,13 @@
 
 #include "engine/beam/beam_model.hpp"
 #include "engine/beam/static_solver.hpp"
+#include "engine/contact/contact_static_solver.hpp"
 #include "engine/geometry/cochlea.hpp"
 #include "engine/geometry/mesh_io.hpp"
+#include "engine/geometry/surface_index.hpp"
 #include "engine/scene/scene.hpp"
 #include "kernels/beam_element.hpp"
+#include "studies/io/contact_output.hpp"
 #include "studies/io/h5_file.hpp"
 #include "studies/io/static_output.hpp"
 
@@ -15,8 +18,11 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 namespace {
 
@@ -38,29 +44,38 @@ std::string output_path(const std::string& given, const std::string& scene_path)
   return std::filesystem::path(scene_path).stem().string() + ".h5";
 }
 
-int run_static(const std::string& scene_path, const std::string& out_given) {
-  cisim::BeamScene scene;
+/// Reads the scene file (the built-in example when none is given); logs why on failure.
+std::optional<cisim::BeamScene> load_scene(const std::string& scene_path) {
   try {
-    scene = scene_path.empty() ? cisim::parse_scene_text(cisim::default_scene_toml(), "<built-in>")
-                               : cisim::parse_scene_file(scene_path);
+    return scene_path.empty() ? cisim::parse_scene_text(cisim::default_scene_toml(), "<built-in>")
+                              : cisim::parse_scene_file(scene_path);
   } catch (const cisim::SceneError& e) {
     spdlog::error("{}", e.what());
-    return kExitBadInput;
+    return std::nullopt;
   }
-  const std::string out = output_path(out_given, scene_path);
-  cisim::BeamModel model;
+}
+
+/// Discretises the scene's implant; logs why on failure.
+std::optional<cisim::BeamModel> load_model(const cisim::BeamScene& scene) {
   try {
-    model = cisim::build_beam_model(scene.implant, scene.base);
+    return cisim::build_beam_model(scene.implant, scene.base);
   } catch (const std::invalid_argument& e) {
     spdlog::error("{}: {}", scene.source_name, e.what());
-    return kExitBadInput;
+    return std::nullopt;
   }
+}
+
+/// The scene's title, implant and loads, before the solve.
+void log_scene(const cisim::BeamScene& scene, const cisim::BeamModel& model) {
   spdlog::info("scene {}: {}", scene.source_name, scene.title.empty() ? "(untitled)" : scene.title);
   spdlog::info("implant {:.3f} mm, {} elements; tip force [{:.4g}, {:.4g}, {:.4g}] N, tip moment [{:.4g}, {:.4g}, {:.4g}] N*mm, {} load steps",
                model.length_mm, model.elements.count(), scene.load.tip_force_N.x(), scene.load.tip_force_N.y(),
                scene.load.tip_force_N.z(), scene.load.tip_moment_N_mm.x(), scene.load.tip_moment_N_mm.y(),
                scene.load.tip_moment_N_mm.z(), scene.load.steps);
+}
 
+/// `cisim run` without [contact]: the free beam under its tip loads.
+int run_static(const cisim::BeamScene& scene, const cisim::BeamModel& model, const std::string& out) {
   const cisim::StaticResult result = cisim::solve_static(model, scene.load, scene.solver);
   for (const auto& s : result.steps) {
     spdlog::info("  load {:6.2f} %  tip [{:9.4f}, {:9.4f}, {:9.4f}] mm  {} Newton iterations, residual {:.2e}{}",
@@ -84,6 +99,91 @@ int run_static(const std::string& scene_path, const std::string& out_given) {
                result.solve_time_ms, f.x(), f.y(), f.z(), m.x(), m.y(), m.z());
   spdlog::info("wrote {}", out);
   return 0;
+}
+
+/// The walls the implant meets: the scene's cochlea wall, indexed for closest-point queries;
+/// logs why on failure (bad parameters, an unreadable or unusable mesh).
+std::optional<cisim::SurfaceIndex> load_wall(const cisim::BeamScene& scene) {
+  try {
+    cisim::CochleaModel cochlea = cisim::build_cochlea(scene.cochlea);
+    spdlog::info("{}", cisim::describe_mesh(cochlea.wall));
+    return cisim::SurfaceIndex(std::move(cochlea.wall));
+  } catch (const cisim::CochleaError& e) {
+    spdlog::error("{}: {}", scene.source_name, e.what());
+  } catch (const cisim::MeshError& e) {
+    spdlog::error("{}", e.what());  // the message starts with the mesh file
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("{}: wall mesh: {}", scene.source_name, e.what());
+  }
+  return std::nullopt;
+}
+
+/// A force in N as mN for the log; values that print as zero are zero, so that a reaction of
+/// -1e-17 N (rounding) does not show as "-0.0000".
+double to_mN(double force_N) {
+  const double mN = 1e3 * force_N;
+  return std::abs(mN) < 5e-5 ? 0.0 : mN;
+}
+
+/// One line per accepted step: where the clamp and tip are, what touches, what it carries.
+void log_contact_step(const cisim::ContactStepRecord& s, const cisim::BaseSpec& base) {
+  spdlog::info("  load {:6.2f} %  base x {:8.4f} mm  tip [{:9.4f}, {:9.4f}, {:9.4f}] mm  "
+               "{:3} contacts ({} stick, {} slip)  wall {:9.4f} mN  push {:9.4f} mN  "
+               "{} Newton, {} PGS sweeps  queries {}/{} made/skipped{}",
+               100.0 * s.load_factor, s.base_position_mm.x(), s.tip_position_mm.x(), s.tip_position_mm.y(),
+               s.tip_position_mm.z(), s.contacts, s.stick, s.slip, to_mN(s.wall_normal_force_N),
+               to_mN(cisim::push_force_N(s, base)), s.newton_iterations, s.contact_iterations, s.queries_made,
+               s.queries_skipped, s.cuts_before > 0 ? fmt::format(" (after {} step cuts)", s.cuts_before) : "");
+}
+
+/// The worst balance residual and penetration over all steps, and the solve time.
+void log_contact_summary(const cisim::ContactStaticResult& result) {
+  double force_balance = 0.0, moment_balance = 0.0, penetration_mm = 0.0;
+  for (const auto& s : result.steps) {
+    force_balance = std::max(force_balance, s.force_balance);
+    moment_balance = std::max(moment_balance, s.moment_balance);
+    penetration_mm = std::max(penetration_mm, s.max_penetration_mm);
+  }
+  spdlog::info("converged in {:.2f} ms; worst balance residual {:.2e} (force), {:.2e} (moment); "
+               "max penetration {:.2e} mm; {} collision points",
+               result.solve_time_ms, force_balance, moment_balance, penetration_mm, result.collision_points);
+}
+
+/// `cisim run` with [contact]: the implant against the cochlea's wall.
+int run_contact(const cisim::BeamScene& scene, const cisim::BeamModel& model, const std::string& out) {
+  const std::optional<cisim::SurfaceIndex> wall = load_wall(scene);
+  if (!wall) return kExitBadInput;
+  const auto& c = scene.contact;
+  const auto& d = scene.load.base_displacement_mm;
+  spdlog::info("contact: friction {:.3g}, margin {:.3g} mm, mode {}; base displacement [{:.4g}, {:.4g}, {:.4g}] mm",
+               c.friction, c.margin_mm, c.mode, d.x(), d.y(), d.z());
+  const cisim::ContactStaticResult result =
+      cisim::solve_contact_static(model, scene.load, scene.solver, scene.contact, *wall);
+  for (const auto& s : result.steps) log_contact_step(s, scene.base);
+  try {
+    cisim::write_contact_result(out, scene, result, cisim::to_toml(scene), build_info());
+  } catch (const std::exception& e) {
+    spdlog::error("writing {}: {}", out, e.what());
+    return kExitOutputError;
+  }
+  if (!result.converged) {
+    spdlog::error("not converged: {} (recorded in {})", result.failure_reason, out);
+    return kExitNotConverged;
+  }
+  log_contact_summary(result);
+  spdlog::info("wrote {}", out);
+  return 0;
+}
+
+/// `cisim run`: the static solve, against the walls when the scene has [contact].
+int run_scene(const std::string& scene_path, const std::string& out_given) {
+  const std::optional<cisim::BeamScene> scene = load_scene(scene_path);
+  if (!scene) return kExitBadInput;
+  const std::string out = output_path(out_given, scene_path);
+  const std::optional<cisim::BeamModel> model = load_model(*scene);
+  if (!model) return kExitBadInput;
+  log_scene(*scene, *model);
+  return scene->has_contact ? run_contact(*scene, *model, out) : run_static(*scene, *model, out);
 }
 
 /// Logs the measured dimensions of a generated cochlea.
@@ -182,5 +282,5 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (*geometry) return run_geometry(geometry_scene, geometry_out);
-  return run_static(scene_path, out_path);
+  return run_scene(scene_path, out_path);
 }

@@ -5,6 +5,7 @@
 #include "studies/io/static_output.hpp"
 
 #include "studies/io/h5_file.hpp"
+#include "studies/io/h5_layout.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -14,71 +15,9 @@
 namespace cisim {
 namespace {
 
-/// Writes a 1-D float64 dataset with its units and description.
-void put(h5::Writer& out, const std::string& path, const std::vector<double>& values,
-         const std::string& units, const std::string& description) {
-  out.write(path, values, units);
-  out.write_attribute(path, "description", description);
-}
-
-/// Writes a 1-D int32 dataset with its units and description.
-void put(h5::Writer& out, const std::string& path, const std::vector<int>& values,
-         const std::string& units, const std::string& description) {
-  out.write(path, values, units);
-  out.write_attribute(path, "description", description);
-}
-
-/// Writes a rows x cols float64 dataset (row-major `values`) with its units and description.
-void put_rows(h5::Writer& out, const std::string& path, const std::vector<double>& values,
-              std::size_t cols, const std::string& units, const std::string& description) {
-  out.write_matrix(path, values.data(), values.size() / cols, cols, units);
-  out.write_attribute(path, "description", description);
-}
-
-/// Appends the three components of a vector to a row-major buffer.
-void append(std::vector<double>& rows, const Eigen::Vector3d& v) {
-  rows.insert(rows.end(), {v.x(), v.y(), v.z()});
-}
-
-/// "converged", or "failed: <reason>".
-std::string status_text(const StaticResult& result) {
-  if (result.converged) return "converged";
-  return "failed: " + (result.failure_reason.empty() ? std::string("unspecified") : result.failure_reason);
-}
-
-/// Root attributes: the resolved scene, the build, where the scene came from, and the outcome.
-void write_root_attributes(h5::Writer& out, const BeamScene& scene, const StaticResult& result,
-                           const std::string& resolved_scene_toml, const std::string& build_info) {
-  out.write_attribute("/", "scene", resolved_scene_toml);
-  out.write_attribute("/", "cisim_build", build_info);
-  out.write_attribute("/", "source", scene.source_name);
-  out.write_attribute("/", "title", scene.title);
-  out.write_attribute("/", "status", status_text(result));
-}
-
-/// /centreline: final node positions, orientations and the deformed arc length.
-void write_centreline(h5::Writer& out, const BeamState& state) {
-  std::vector<double> position;
-  std::vector<double> arc_length;
-  double s = 0.0;
-  for (std::size_t i = 0; i < state.position_mm.size(); ++i) {
-    append(position, state.position_mm[i]);
-    // The rest lengths live in the model, which is not passed here; the deformed length
-    // is what a reader of the final shape needs anyway.
-    if (i > 0) s += (state.position_mm[i] - state.position_mm[i - 1]).norm();
-    arc_length.push_back(s);
-  }
-  std::vector<double> orientation;
-  for (const Eigen::Quaterniond& q : state.orientation) {
-    orientation.insert(orientation.end(), {q.w(), q.x(), q.y(), q.z()});
-  }
-  put_rows(out, "/centreline/position", position, 3, "mm",
-           "final node positions, base (node 0) to tip, x y z");
-  put_rows(out, "/centreline/orientation", orientation, 4, "1",
-           "final node orientations as unit quaternions w x y z, material frame to space");
-  put(out, "/centreline/deformed_arc_length", arc_length, "mm",
-      "cumulative distance between consecutive final node positions, from the base");
-}
+using h5_layout::append;
+using h5_layout::put;
+using h5_layout::put_rows;
 
 /// /load_history: one row per accepted load step.
 void write_load_history(h5::Writer& out, const LoadSpec& load,
@@ -134,8 +73,9 @@ void write_reaction(h5::Writer& out, const StaticResult& result) {
 void write_static_result(const std::string& path, const BeamScene& scene, const StaticResult& result,
                          const std::string& resolved_scene_toml, const std::string& build_info) {
   h5::Writer out = h5::Writer::create(path);
-  write_root_attributes(out, scene, result, resolved_scene_toml, build_info);
-  write_centreline(out, result.final_state);
+  h5_layout::write_root_attributes(out, scene, h5_layout::status_text(result.converged, result.failure_reason),
+                                   resolved_scene_toml, build_info);
+  h5_layout::write_centreline(out, result.final_state);
   write_load_history(out, scene.load, result.steps);
   write_solver(out, result);
   write_reaction(out, result);

@@ -9,8 +9,12 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
+#include <string>
+#include <vector>
 
 using cisim::test::TempDir;
 
@@ -176,4 +180,120 @@ TEST_CASE("cisim geometry loads a patient's meshes placed by the scene", "[cli][
   double z_min = 1e300;
   for (const auto& v : back.vertices_mm) z_min = std::min(z_min, v.z());
   CHECK(z_min == Approx(10.0 - 4.282963).margin(1e-5));
+}
+
+namespace {
+
+/// Writes a rectangle z = 0 over [-5, 30] x [-5, 5] mm as an OBJ, 4 x 4 quads split in
+/// triangles, wound counter-clockwise seen from +z so that the free side (the "lumen") is +z.
+void write_plane_obj(const std::string& path) {
+  constexpr int n = 4;
+  std::ofstream obj(path);
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) obj << "v " << -5.0 + 35.0 * i / n << ' ' << -5.0 + 10.0 * j / n << " 0\n";
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i + 1, b = a + 1, c = a + n + 1, d = c + 1;  // OBJ counts from 1
+      obj << "f " << a << ' ' << b << ' ' << d << "\nf " << a << ' ' << d << ' ' << c << '\n';
+    }
+}
+
+/// A 20 mm rod (d 0.5 mm, E 250 MPa) clamped 0.2 mm above lying on the plane of `wall_mesh`,
+/// pressed onto it by a tip load about twice what the plane ends up carrying.
+std::string rod_over_plane_scene(const std::string& wall_mesh) {
+  return "title = \"rod stopped by a plane\"\n"
+         "[implant]\nelements = 20\n[[implant.sections]]\nlength_mm = 20\ndiameter_start_mm = 0.5\n"
+         "youngs_modulus_MPa = 250\npoisson_ratio = 0.3\n"
+         "[base]\nposition_mm = [0, 0, 0.45]\n"
+         "[load]\ntip_force_N = [0, 0, -3.6e-4]\nsteps = 8\n"
+         "[cochlea]\nsource = \"mesh\"\nwall_mesh = \"" + wall_mesh + "\"\n"
+         "entry_point_mm = [0, 0, 0.25]\nentry_tangent = [1, 0, 0]\n"
+         "[contact]\n";
+}
+
+}  // namespace
+
+TEST_CASE("cisim run with [contact] solves against the wall and writes the contact file", "[cli][contact]") {
+  TempDir dir;
+  write_plane_obj(dir.file("plane.obj"));
+  const auto run = cisim::test::run_scene(dir, rod_over_plane_scene(dir.file("plane.obj")), "plane.toml");
+  INFO(run.log);
+  REQUIRE(run.exit_code == 0);
+  CHECK(run.log.find("contacts") != std::string::npos);
+  CHECK(run.log.find("max penetration") != std::string::npos);
+  REQUIRE(std::filesystem::exists(run.output_path));
+  cisim::h5::Reader h5(run.output_path);
+  CHECK(h5.read_string_attribute("/", "status") == "converged");
+  CHECK(h5.read_string_attribute("/", "scene").find("[contact]") != std::string::npos);
+  CHECK(h5.read_string_attribute("/", "title") == "rod stopped by a plane");
+  CHECK(h5.read_int64_attribute("/", "collision_points") > 0);
+  CHECK(h5.read_double_attribute("/solver", "solve_time_ms") > 0.0);
+  for (const char* path :
+       {"/centreline/position", "/centreline/orientation", "/centreline/deformed_arc_length",
+        "/load_history/load_factor", "/load_history/base_position", "/load_history/tip_position",
+        "/load_history/tip_force", "/load_history/tip_moment", "/load_history/push_force",
+        "/load_history/base_reaction_force", "/load_history/base_reaction_moment",
+        "/load_history/newton_iterations", "/load_history/residual", "/load_history/step_cuts",
+        "/contact/contacts", "/contact/stick", "/contact/slip", "/contact/solver_iterations",
+        "/contact/solver_converged", "/contact/solver_residual", "/contact/wall_force",
+        "/contact/wall_normal_force", "/contact/wall_friction_force", "/contact/force_balance",
+        "/contact/moment_balance", "/contact/max_penetration", "/contact/max_cone_violation",
+        "/contact/queries_made", "/contact/queries_skipped", "/contact/final_position",
+        "/contact/final_normal", "/contact/final_force", "/contact/final_normal_force", "/contact/final_gap",
+        "/contact/final_slipping", "/solver/residual_history"}) {
+    INFO(path);
+    CHECK(h5.has_attribute(path, "units"));
+    CHECK(h5.has_attribute(path, "description"));
+  }
+  CHECK(h5.shape("/load_history/base_position") == std::vector<std::size_t>{8, 3});
+  CHECK(h5.shape("/contact/wall_force") == std::vector<std::size_t>{8, 3});
+  const auto wall_force = h5.read("/contact/wall_force");
+  REQUIRE(wall_force.size() == 8 * 3);
+  CHECK(wall_force.back() > 0.0);
+  // Linear theory: the clamp carries 3 EI delta / L^3 of the load (the rod stops 0.2 mm lower), the
+  // plane the rest; 1 % covers the geometric and discretisation effects.
+  const double ei_N_mm2 = 250.0 * std::numbers::pi * std::pow(0.5, 4) / 64.0;
+  CHECK(wall_force.back() == Approx(3.6e-4 - 3.0 * ei_N_mm2 * 0.2 / 8000.0).epsilon(0.01));
+  for (const double balance : h5.read("/contact/force_balance")) CHECK(balance < 1e-8);
+  for (const double penetration : h5.read("/contact/max_penetration")) CHECK(penetration < 1e-6);
+  for (const int converged : h5.read_int("/contact/solver_converged")) CHECK(converged == 1);
+  const auto contacts = h5.read_int("/contact/contacts");
+  CHECK(contacts.back() >= 1);
+  // The final contacts are the last step's, each pressed on from +z.
+  const auto final_shape = h5.shape("/contact/final_force");
+  REQUIRE(final_shape.size() == 2);
+  CHECK(final_shape[0] == static_cast<std::size_t>(contacts.back()));
+  CHECK(final_shape[1] == 3);
+  for (const double normal_force : h5.read("/contact/final_normal_force")) CHECK(normal_force > 0.0);
+  // The clamp stays put and every load is along z (no friction): nothing pushes along the axis.
+  for (const double push : h5.read("/load_history/push_force")) CHECK(std::abs(push) < 1e-6);
+}
+
+TEST_CASE("cisim run with [contact] refuses a wall mesh that does not exist, writing nothing", "[cli][contact]") {
+  TempDir dir;
+  const auto run = cisim::test::run_scene(dir, rod_over_plane_scene("no_such_wall.obj"), "nowall.toml");
+  INFO(run.log);
+  CHECK(run.exit_code == 2);
+  CHECK(run.log.find("no_such_wall.obj") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(run.output_path));
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path))
+    CHECK(entry.path().extension() != ".h5");
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path))
+    CHECK(entry.path().string().find(".tmp-") == std::string::npos);
+}
+
+TEST_CASE("A contact solve that fails is recorded with its reason and exits 3", "[cli][contact]") {
+  TempDir dir;
+  write_plane_obj(dir.file("plane.obj"));
+  // One Newton iteration and no cuts cannot bend the rod onto the plane in the first step.
+  const auto run = cisim::test::run_scene(
+      dir, rod_over_plane_scene(dir.file("plane.obj")) + "[solver]\nmax_iterations = 1\nmax_step_cuts = 0\n",
+      "stuck.toml");
+  INFO(run.log);
+  CHECK(run.exit_code == 3);
+  CHECK(run.log.find("not converged") != std::string::npos);
+  REQUIRE(std::filesystem::exists(run.output_path));
+  cisim::h5::Reader h5(run.output_path);
+  CHECK(h5.read_string_attribute("/", "status").rfind("failed: ", 0) == 0);
+  CHECK(h5.exists("/contact/force_balance"));
 }

@@ -1,0 +1,90 @@
+/// @file collision_points.cpp
+/// @brief Collision-point sampling, conservative query skipping and contact detection.
+
+#include "engine/contact/collision_points.hpp"
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <limits>
+
+namespace cisim {
+
+CollisionPoints sample_collision_points(const BeamModel& model, double spacing_in_radii) {
+  const BeamElements& el = model.elements;
+  CollisionPoints points;
+  for (int e = 0; e < el.count(); ++e) {
+    const double r0 = 0.5 * el.diameter_start_mm[e], r1 = 0.5 * el.diameter_end_mm[e];
+    // The spacing follows the smaller radius of the element, so it is never coarser than local.
+    const double spacing_mm = spacing_in_radii * std::min(r0, r1);
+    const int pieces = std::max(1, static_cast<int>(std::ceil(el.rest_length_mm[e] / spacing_mm - 1e-9)));
+    // Points at xi = j / pieces; the clamped node (element 0, xi 0) cannot move and is left out;
+    // the last element also gets its tip node.
+    const int last = e + 1 == el.count() ? pieces : pieces - 1;
+    for (int j = e == 0 ? 1 : 0; j <= last; ++j) {
+      const double xi = static_cast<double>(j) / pieces;
+      points.element.push_back(e);
+      points.xi.push_back(xi);
+      points.radius_mm.push_back(r0 + xi * (r1 - r0));
+    }
+  }
+  return points;
+}
+
+void ProximityCache::reset(int points) {
+  queried_at_mm.assign(points, Eigen::Vector3d::Zero());
+  clearance_mm.assign(points, -std::numeric_limits<double>::infinity());
+}
+
+void collision_point_positions(const CollisionPoints& points, const double* x, const double* y, const double* z,
+                               std::vector<Eigen::Vector3d>& out_mm) {
+  out_mm.resize(points.count());
+  for (int k = 0; k < points.count(); ++k) {
+    const int a = points.element[k], b = a + 1;
+    const double s = points.xi[k];
+    out_mm[k] = Eigen::Vector3d((1.0 - s) * x[a] + s * x[b], (1.0 - s) * y[a] + s * y[b], (1.0 - s) * z[a] + s * z[b]);
+  }
+}
+
+void tangent_basis(const Eigen::Vector3d& n, Eigen::Vector3d& t1, Eigen::Vector3d& t2) {
+  // Cross with the coordinate axis least aligned with n: never near-parallel.
+  int axis = 0;
+  if (std::abs(n.y()) < std::abs(n[axis])) axis = 1;
+  if (std::abs(n.z()) < std::abs(n[axis])) axis = 2;
+  t1 = n.cross(Eigen::Vector3d::Unit(axis)).normalized();
+  t2 = n.cross(t1);
+}
+
+void detect_contacts(const CollisionPoints& points, std::span<const Eigen::Vector3d> positions_mm,
+                     const SurfaceIndex& wall, double margin_mm, double skin_mm, ProximityCache& cache,
+                     std::vector<Contact>& contacts) {
+  contacts.clear();
+  for (int k = 0; k < points.count(); ++k) {
+    const Eigen::Vector3d& p = positions_mm[k];
+    // Conservative skip: the wall was at least clearance away, and the point has moved less.
+    const double moved_mm = (p - cache.queried_at_mm[k]).norm();
+    if (cache.clearance_mm[k] - moved_mm > margin_mm) {
+      ++cache.queries_skipped;
+      continue;
+    }
+    ++cache.queries_made;
+    const double r = points.radius_mm[k];
+    const SurfaceHit hit = wall.closest_point(p, r + margin_mm + skin_mm);
+    cache.queried_at_mm[k] = p;
+    cache.clearance_mm[k] = hit.found ? hit.signed_distance_mm - r : margin_mm + skin_mm;
+    if (!hit.found || hit.signed_distance_mm - r >= margin_mm) continue;
+    Contact c;
+    c.point = k;
+    c.element = points.element[k];
+    c.xi = points.xi[k];
+    c.centre_mm = p;
+    c.wall_point_mm = hit.point_mm;
+    c.normal = hit.contact_normal;
+    tangent_basis(c.normal, c.tangent1, c.tangent2);
+    c.gap_mm = hit.signed_distance_mm - r;
+    c.feature = hit.feature;
+    contacts.push_back(c);
+  }
+}
+
+}  // namespace cisim

@@ -1,0 +1,68 @@
+#pragma once
+/// @file collision_points.hpp
+/// @brief Where the implant is checked against the walls: material points along the centreline,
+/// no farther apart than the local radius, and the proximity queries that find the walls near
+/// them (skipping a point whose last distance, less its motion since, proves it far).
+
+#include "engine/beam/beam_model.hpp"
+#include "engine/geometry/surface_index.hpp"
+
+#include <Eigen/Core>
+
+#include <span>
+#include <vector>
+
+namespace cisim {
+
+/// Fixed material points of the implant: point k sits at fraction xi[k] of element element[k].
+struct CollisionPoints {
+  std::vector<int> element;
+  std::vector<double> xi;         ///< 0 at node element, 1 at node element + 1
+  std::vector<double> radius_mm;  ///< the implant's radius there (linear taper)
+  int count() const { return static_cast<int>(element.size()); }
+};
+
+/// Points every `spacing_in_radii` local radii or closer along each element, from the first
+/// free position after the clamp to the tip node (the clamped base node itself cannot move).
+CollisionPoints sample_collision_points(const BeamModel& model, double spacing_in_radii);
+
+/// A collision point near a wall: the wall's closest point, its contact frame, and the gap.
+struct Contact {
+  int point = -1;            ///< collision point index
+  int element = -1;
+  double xi = 0.0;
+  Eigen::Vector3d centre_mm = Eigen::Vector3d::Zero();      ///< on the centreline
+  Eigen::Vector3d wall_point_mm = Eigen::Vector3d::Zero();  ///< closest point of the wall
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();         ///< unit, from the wall toward the lumen
+  Eigen::Vector3d tangent1 = Eigen::Vector3d::Zero();       ///< unit, normal x tangent1 = tangent2
+  Eigen::Vector3d tangent2 = Eigen::Vector3d::Zero();
+  double gap_mm = 0.0;        ///< signed distance to the wall minus the radius: < 0 penetrates
+  SurfaceFeature feature = SurfaceFeature::none;
+};
+
+/// Per-run memory of the last query of each point, and counts of what was queried and skipped.
+struct ProximityCache {
+  std::vector<Eigen::Vector3d> queried_at_mm;  ///< centreline position at the last query
+  std::vector<double> clearance_mm;            ///< lower bound of (distance - radius) there
+  long long queries_made = 0;
+  long long queries_skipped = 0;
+  /// Forgets every point (all are queried next time).
+  void reset(int points);
+};
+
+/// Positions of every collision point from the node positions (x, y, z arrays).
+void collision_point_positions(const CollisionPoints& points, const double* x, const double* y, const double* z,
+                               std::vector<Eigen::Vector3d>& out_mm);
+
+/// Queries `wall` for every point not provably farther than radius + margin_mm from it, and fills
+/// `contacts` (cleared first) with the points whose gap is below margin_mm, in point order.
+/// A query searches radius + margin_mm + skin_mm, so a point found clear is skipped until it has
+/// moved by skin_mm.
+void detect_contacts(const CollisionPoints& points, std::span<const Eigen::Vector3d> positions_mm,
+                     const SurfaceIndex& wall, double margin_mm, double skin_mm, ProximityCache& cache,
+                     std::vector<Contact>& contacts);
+
+/// A unit tangent basis (t1, t2) of the plane normal to n, chosen the same way for the same n.
+void tangent_basis(const Eigen::Vector3d& n, Eigen::Vector3d& t1, Eigen::Vector3d& t2);
+
+}  // namespace cisim

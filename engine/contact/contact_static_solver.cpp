@@ -1,0 +1,467 @@
+/// @file contact_static_solver.cpp
+/// @brief Load steps of the implant against rigid walls: Newton coupled with frictional contact.
+
+#include "engine/contact/contact_static_solver.hpp"
+
+#include "engine/beam/beam_workspace.hpp"
+#include "engine/contact/coulomb_pgs.hpp"
+#include "kernels/block_tridiagonal_inverse.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace cisim {
+namespace {
+
+/// A gap more negative than this (mm) is a penetration that blocks convergence: far below any
+/// anatomical length, far above the rounding of positions of a few mm.
+constexpr double kPenetrationTolerance_mm = 1e-7;
+
+/// Preallocated contact data of one run; sized once for every collision point in contact.
+struct ContactWorkspace {
+  CollisionPoints points;
+  ProximityCache cache;
+  std::vector<Eigen::Vector3d> positions_mm;
+  std::vector<Eigen::Vector3d> step_start_mm;  ///< positions at the last accepted step
+  std::vector<Contact> contacts;
+  std::vector<double> force_by_point;          ///< 3 per point (n, t1, t2): the warm start
+  std::vector<int> rows;                       ///< selected block rows (free node - 1)
+  std::vector<int> node_to_selected;           ///< node -> index in rows, -1 if none
+  std::vector<double> inverse_blocks;          ///< 9 k^2
+  kernels::InverseBlocksWorkspace inverse_ws;
+  std::vector<double> delassus, free_displacement, friction, force;
+  std::vector<contact::ContactStatus> status;
+  contact::PgsWorkspace pgs;
+  std::vector<double> free_increment, contact_increment;
+
+  ContactWorkspace(const BeamModel& model, const ContactSpec& spec) {
+    points = sample_collision_points(model, spec.point_spacing);
+    const int m = points.count();
+    const int nodes = model.elements.count() + 1;
+    cache.reset(m);
+    positions_mm.resize(m);
+    step_start_mm.resize(m);
+    contacts.reserve(m);
+    force_by_point.assign(3 * m, 0.0);
+    rows.reserve(nodes);
+    node_to_selected.assign(nodes, -1);
+    inverse_blocks.resize(9 * static_cast<std::size_t>(nodes) * nodes);
+    inverse_ws.reserve(nodes);
+    delassus.resize(9 * static_cast<std::size_t>(m) * m);
+    free_displacement.resize(3 * m);
+    friction.resize(m);
+    force.resize(3 * m);
+    status.resize(m);
+    pgs.reserve(m, 3);
+    free_increment.resize(6 * model.elements.count());
+    contact_increment.resize(6 * model.elements.count());
+  }
+};
+
+/// Weight of node `node` in the contact's centreline point, 0 if the contact does not touch it.
+double node_weight(const Contact& c, int node) {
+  if (node == c.element) return 1.0 - c.xi;
+  if (node == c.element + 1) return c.xi;
+  return 0.0;
+}
+
+/// The contact frame's rows: n only (frictionless) or (n, t1, t2).
+Eigen::Matrix3d frame_rows(const Contact& c) {
+  Eigen::Matrix3d f;
+  f.row(0) = c.normal.transpose();
+  f.row(1) = c.tangent1.transpose();
+  f.row(2) = c.tangent2.transpose();
+  return f;
+}
+
+/// The free nodes (block rows) the contacts touch, sorted, and the node -> selection map.
+void select_rows(ContactWorkspace& cw) {
+  for (int r : cw.rows) cw.node_to_selected[r + 1] = -1;
+  cw.rows.clear();
+  for (const Contact& c : cw.contacts) {
+    for (int node : {c.element, c.element + 1}) {
+      if (node == 0) continue;  // the clamp: prescribed, no compliance
+      cw.rows.push_back(node - 1);
+    }
+  }
+  std::sort(cw.rows.begin(), cw.rows.end());
+  cw.rows.erase(std::unique(cw.rows.begin(), cw.rows.end()), cw.rows.end());
+  for (int a = 0; a < static_cast<int>(cw.rows.size()); ++a) cw.node_to_selected[cw.rows[a] + 1] = a;
+}
+
+/// W = H K^-1 H^T in the contacts' frames (k rows per contact) from selected blocks of K^-1.
+void assemble_delassus(ContactWorkspace& cw, const kernels::BlockTridiagonalFactor& factor, int rows_per_contact) {
+  const int k = static_cast<int>(cw.rows.size());
+  kernels::translational_inverse_blocks(factor, cw.rows, cw.inverse_ws, cw.inverse_blocks.data());
+  const int m = static_cast<int>(cw.contacts.size());
+  const int rows = m * rows_per_contact;
+  auto g_block = [&](int a, int b) {
+    return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(cw.inverse_blocks.data() +
+                                                                          9 * (static_cast<std::size_t>(a) * k + b));
+  };
+  for (int i = 0; i < m; ++i) {
+    const Contact& ci = cw.contacts[i];
+    const Eigen::Matrix3d fi = frame_rows(ci);
+    for (int j = 0; j < m; ++j) {
+      const Contact& cj = cw.contacts[j];
+      Eigen::Matrix3d g = Eigen::Matrix3d::Zero();
+      for (int p : {ci.element, ci.element + 1}) {
+        const int a = p > 0 ? cw.node_to_selected[p] : -1;
+        if (a < 0) continue;
+        for (int q : {cj.element, cj.element + 1}) {
+          const int b = q > 0 ? cw.node_to_selected[q] : -1;
+          if (b < 0) continue;
+          g += node_weight(ci, p) * node_weight(cj, q) * g_block(a, b);
+        }
+      }
+      const Eigen::Matrix3d w = fi * g * frame_rows(cj).transpose();
+      for (int r = 0; r < rows_per_contact; ++r)
+        for (int s = 0; s < rows_per_contact; ++s)
+          cw.delassus[static_cast<std::size_t>(i * rows_per_contact + r) * rows + j * rows_per_contact + s] = w(r, s);
+    }
+  }
+}
+
+/// The displacement of contact c's centreline point under a nodal increment (6 per free node).
+Eigen::Vector3d point_increment(const Contact& c, const std::vector<double>& d) {
+  Eigen::Vector3d u = Eigen::Vector3d::Zero();
+  for (int node : {c.element, c.element + 1}) {
+    if (node == 0) continue;
+    const double* di = d.data() + 6 * (node - 1);
+    u += node_weight(c, node) * Eigen::Vector3d(di[0], di[1], di[2]);
+  }
+  return u;
+}
+
+/// The force of contact c on the implant from its row values (n, t1, t2).
+Eigen::Vector3d contact_force(const Contact& c, const double* lambda, int rows_per_contact) {
+  Eigen::Vector3d f = lambda[0] * c.normal;
+  if (rows_per_contact == 3) f += lambda[1] * c.tangent1 + lambda[2] * c.tangent2;
+  return f;
+}
+
+/// Adds H^T lambda (the contact forces on the nodes) into a 6-per-free-node vector with `sign`.
+void add_contact_forces(const ContactWorkspace& cw, int rows_per_contact, double sign, std::vector<double>& out) {
+  for (std::size_t i = 0; i < cw.contacts.size(); ++i) {
+    const Contact& c = cw.contacts[i];
+    const Eigen::Vector3d f = contact_force(c, cw.force.data() + i * rows_per_contact, rows_per_contact);
+    for (int node : {c.element, c.element + 1}) {
+      if (node == 0) continue;
+      double* o = out.data() + 6 * (node - 1);
+      for (int k = 0; k < 3; ++k) o[k] += sign * node_weight(c, node) * f[k];
+    }
+  }
+}
+
+/// Copies the warm-start forces of the current contacts from the per-point memory.
+void gather_warm_start(ContactWorkspace& cw, int rows_per_contact) {
+  for (std::size_t i = 0; i < cw.contacts.size(); ++i)
+    for (int r = 0; r < rows_per_contact; ++r)
+      cw.force[i * rows_per_contact + r] = cw.force_by_point[3 * cw.contacts[i].point + r];
+}
+
+/// Stores the contacts' forces per point (zero for points no longer in contact).
+void scatter_forces(ContactWorkspace& cw, int rows_per_contact) {
+  std::fill(cw.force_by_point.begin(), cw.force_by_point.end(), 0.0);
+  for (std::size_t i = 0; i < cw.contacts.size(); ++i)
+    for (int r = 0; r < rows_per_contact; ++r)
+      cw.force_by_point[3 * cw.contacts[i].point + r] = cw.force[i * rows_per_contact + r];
+}
+
+/// State of the current iterate: the contact-inclusive residual and the worst penetration.
+struct IterateCheck {
+  double residual = 0.0;
+  double max_penetration_mm = 0.0;
+};
+
+struct NewtonOutcome {
+  bool converged = false;
+  int iterations = 0;
+  double residual = 0.0;
+  int contact_iterations = 0;
+  bool contact_converged = true;
+  double contact_residual = 0.0;
+  std::string reason;
+};
+
+/// Everything one Newton-contact solve of a load step needs.
+struct StepContext {
+  const BeamModel& model;
+  const ContactSpec& spec;
+  const SurfaceIndex& wall;
+  const SolverSpec& solver;
+  Vector6 tip_load;
+  double force_scale_N;
+  int rows_per_contact;
+  contact::PgsOptions pgs;
+  double skin_mm;
+};
+
+/// Queries the walls at the iterate and forms r - H^T lambda with the remembered forces.
+IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, double load_factor) {
+  evaluate_elements(ctx.model, ws, false);                                   // element forces
+  assemble_residual(ws, ctx.tip_load, load_factor);                           // r without contact
+  collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.positions_mm);
+  detect_contacts(cw.points, cw.positions_mm, ctx.wall, ctx.spec.margin_mm, ctx.skin_mm, cw.cache,
+                  cw.contacts);                                               // proximity queries
+  gather_warm_start(cw, ctx.rows_per_contact);
+  IterateCheck check;
+  for (const Contact& c : cw.contacts) check.max_penetration_mm = std::max(check.max_penetration_mm, -c.gap_mm);
+  // The residual with the contact forces: r - H^T lambda, in ws.residual's scaling.
+  add_contact_forces(cw, ctx.rows_per_contact, -1.0, ws.residual);
+  check.residual = relative_residual(ws, ctx.model.length_mm, ctx.force_scale_N);
+  add_contact_forces(cw, ctx.rows_per_contact, +1.0, ws.residual);            // back to r
+  return check;
+}
+
+/// Solves the contact problem of the current linearisation and applies the Newton update.
+bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, NewtonOutcome& out) {
+  constexpr double max_rotation_step_rad = 1.0;
+  evaluate_elements(ctx.model, ws, true);                                     // exact tangent
+  assemble_tangent(ws);
+  if (!kernels::factorize(ws.stiffness, ws.factor)) {                         // O(n) block LU
+    out.reason = "singular tangent";
+    return false;
+  }
+  for (std::size_t i = 0; i < ws.residual.size(); ++i) cw.free_increment[i] = -ws.residual[i];
+  kernels::solve_in_place(ws.factor, cw.free_increment.data());               // free update
+  const int m = static_cast<int>(cw.contacts.size());
+  const int k = ctx.rows_per_contact;
+  std::fill(ws.increment.begin(), ws.increment.end(), 0.0);
+  if (m > 0) {
+    select_rows(cw);
+    assemble_delassus(cw, ws.factor, k);                                      // W = H K^-1 H^T
+    for (int i = 0; i < m; ++i) {
+      const Contact& c = cw.contacts[i];
+      const Eigen::Vector3d du = point_increment(c, cw.free_increment);
+      const Eigen::Vector3d slip = cw.positions_mm[c.point] - cw.step_start_mm[c.point] + du;
+      cw.free_displacement[i * k] = c.gap_mm + c.normal.dot(du);
+      if (k == 3) {
+        cw.free_displacement[i * k + 1] = c.tangent1.dot(slip);
+        cw.free_displacement[i * k + 2] = c.tangent2.dot(slip);
+      }
+      cw.friction[i] = ctx.spec.friction;
+    }
+    const contact::ContactProblem problem{
+        m, k, std::span<const double>(cw.delassus.data(), static_cast<std::size_t>(m) * k * m * k),
+        std::span<const double>(cw.free_displacement.data(), static_cast<std::size_t>(m) * k),
+        std::span<const double>(cw.friction.data(), m)};
+    const contact::PgsReport report =
+        contact::solve_contact_pgs(problem, ctx.pgs, std::span<double>(cw.force.data(), static_cast<std::size_t>(m) * k),
+                                   std::span<contact::ContactStatus>(cw.status.data(), m), cw.pgs);  // Signorini-Coulomb
+    out.contact_iterations += report.iterations;
+    out.contact_residual = report.residual;
+    if (!report.converged) out.contact_converged = false;
+    if (report.non_finite) {
+      out.reason = "the contact solve produced a non-finite force";
+      return false;
+    }
+    scatter_forces(cw, k);
+    std::fill(cw.contact_increment.begin(), cw.contact_increment.end(), 0.0);
+    add_contact_forces(cw, k, +1.0, cw.contact_increment);
+    kernels::solve_in_place(ws.factor, cw.contact_increment.data());          // K^-1 H^T lambda
+    for (std::size_t i = 0; i < ws.increment.size(); ++i) ws.increment[i] = cw.contact_increment[i];
+  } else {
+    std::fill(cw.force_by_point.begin(), cw.force_by_point.end(), 0.0);
+  }
+  for (std::size_t i = 0; i < ws.increment.size(); ++i) ws.increment[i] += cw.free_increment[i];
+  const double turn = largest_rotation(ws.increment);
+  const double scale = turn > max_rotation_step_rad ? max_rotation_step_rad / turn : 1.0;
+  apply_increment(ws, ws.increment, scale);                                   // dq_f + K^-1 H^T lambda
+  return true;
+}
+
+/// Newton coupled with contact at one load factor, from the current configuration.
+NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, double load_factor,
+                                  std::vector<double>& history) {
+  NewtonOutcome out;
+  const bool single = ctx.spec.mode == "single_linearisation";
+  for (int it = 0;; ++it) {
+    const IterateCheck check = check_iterate(ctx, ws, cw, load_factor);
+    out.residual = check.residual;
+    out.iterations = it;
+    history.push_back(check.residual);
+    // Converged: balanced with the contact forces, no penetration, and the last contact solve met
+    // its tolerance. A contact that appeared at this iterate has had no solve yet (force 0 and a
+    // possibly negative gap), which the penetration test catches.
+    const bool balanced = check.residual <= ctx.solver.residual_tolerance;
+    if ((it > 0 || cw.contacts.empty()) && balanced && check.max_penetration_mm <= kPenetrationTolerance_mm &&
+        out.contact_converged) {
+      out.converged = true;
+      return out;
+    }
+    if (single && it == 1) {  // one linearisation per step: accept what it gave
+      out.converged = true;
+      return out;
+    }
+    if (!std::isfinite(check.residual) || check.residual > 1e12) {
+      out.reason = fmt::format("residual {} after {} iterations", check.residual, it);
+      return out;
+    }
+    if (it == ctx.solver.max_iterations) {
+      out.reason = fmt::format("no convergence in {} iterations (residual {:.3e}, penetration {:.3e} mm{})", it,
+                               check.residual, check.max_penetration_mm,
+                               out.contact_converged ? "" : ", contact solve hit its iteration cap");
+      return out;
+    }
+    out.contact_converged = true;  // judged on this iteration's solve
+    if (!contact_newton_update(ctx, ws, cw, out)) {
+      out.reason += fmt::format(" at iteration {}", it);
+      return out;
+    }
+  }
+}
+
+/// Fills a step record's balance, force sums and contact counts from the accepted iterate.
+void record_diagnostics(const StepContext& ctx, BeamWorkspace& ws, const ContactWorkspace& cw, double load_factor,
+                        ContactStepRecord& rec) {
+  evaluate_elements(ctx.model, ws, false);
+  const int k = ctx.rows_per_contact;
+  Eigen::Vector3d force = Eigen::Vector3d::Zero(), moment = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d base(ws.x[0], ws.y[0], ws.z[0]);
+  const int tip = ws.element_count;
+  const Eigen::Vector3d tip_point(ws.x[tip], ws.y[tip], ws.z[tip]);
+  double largest_N = ctx.tip_load.head<3>().norm() * load_factor;
+  for (std::size_t i = 0; i < cw.contacts.size(); ++i) {
+    const Contact& c = cw.contacts[i];
+    const double* lambda = cw.force.data() + i * k;
+    const Eigen::Vector3d f = contact_force(c, lambda, k);
+    force += f;
+    moment += (cw.positions_mm[c.point] - base).cross(f);
+    const double tangential = k == 3 ? std::hypot(lambda[1], lambda[2]) : 0.0;
+    rec.wall_normal_force_N += lambda[0];
+    rec.wall_friction_force_N += tangential;
+    largest_N = std::max(largest_N, f.norm());
+    if (lambda[0] > 0.0) {
+      ++rec.contacts;
+      const contact::ContactStatus s = contact::classify_contact(lambda[0], tangential, ctx.spec.friction);
+      if (s == contact::ContactStatus::stick) ++rec.stick;
+      if (s == contact::ContactStatus::slip) ++rec.slip;
+    }
+    rec.max_penetration_mm = std::max(rec.max_penetration_mm, -c.gap_mm);
+    rec.max_cone_violation = std::max(rec.max_cone_violation, tangential - ctx.spec.friction * lambda[0]);
+  }
+  rec.wall_force_N = force;
+  for (int d = 0; d < 3; ++d) {
+    rec.base_reaction_force_N[d] = ws.element_force(0, d);
+    rec.base_reaction_moment_N_mm[d] = ws.element_force(0, 3 + d);
+  }
+  largest_N = std::max({largest_N, rec.base_reaction_force_N.norm(), ctx.force_scale_N});
+  const Eigen::Vector3d tip_force = load_factor * ctx.tip_load.head<3>();
+  const Eigen::Vector3d tip_moment = load_factor * ctx.tip_load.tail<3>();
+  rec.force_balance = (rec.base_reaction_force_N + tip_force + force).norm() / largest_N;
+  rec.moment_balance =
+      (rec.base_reaction_moment_N_mm + (tip_point - base).cross(tip_force) + tip_moment + moment).norm() /
+      (largest_N * ctx.model.length_mm);
+  rec.max_cone_violation = std::max(0.0, rec.max_cone_violation) / largest_N;
+  rec.max_penetration_mm = std::max(0.0, rec.max_penetration_mm);
+  rec.base_position_mm = base;
+  rec.tip_position_mm = tip_point;
+}
+
+}  // namespace
+
+ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec& load, const SolverSpec& solver,
+                                         const ContactSpec& contact_spec, const SurfaceIndex& wall) {
+  const auto start = std::chrono::steady_clock::now();
+  const int n = model.elements.count();
+  BeamWorkspace ws(model.rest_state, n);
+  ContactWorkspace cw(model, contact_spec);
+
+  StepContext ctx{model, contact_spec, wall, solver, Vector6::Zero(), 0.0, contact_spec.friction > 0.0 ? 3 : 1,
+                  contact::PgsOptions{}, 0.0};
+  ctx.tip_load << load.tip_force_N, load.tip_moment_N_mm;
+  // The residual's force scale: the tip load, or the force that bends the stiffest element by a
+  // radian over the implant's length, whichever is larger (a push has no tip load).
+  double ei = 0.0;
+  for (double v : model.elements.bending_stiffness_N_mm2) ei = std::max(ei, v);
+  ctx.force_scale_N = std::max(load.tip_force_N.norm() + load.tip_moment_N_mm.norm() / model.length_mm,
+                               ei / (model.length_mm * model.length_mm));
+  ctx.pgs.tolerance = contact_spec.tolerance;
+  ctx.pgs.max_iterations = contact_spec.max_iterations;
+  ctx.pgs.force_floor_N = 1e-6 * ctx.force_scale_N;
+  double radius_max = 0.0;
+  for (double r : cw.points.radius_mm) radius_max = std::max(radius_max, r);
+  ctx.skin_mm = std::max(contact_spec.margin_mm, radius_max);
+
+  ContactStaticResult result;
+  result.collision_points = cw.points.count();
+  const Eigen::Vector3d base0 = model.rest_state.position_mm[0];
+  const double nominal_increment = 1.0 / load.steps;
+  double increment = nominal_increment;
+  double load_factor = 0.0;
+  int cuts = 0;
+  collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.step_start_mm);
+  std::vector<double> saved_forces = cw.force_by_point;
+  while (load_factor < 1.0) {
+    double target = load_factor + increment;
+    if (target > 1.0 - 1e-12) target = 1.0;
+    ws.save();
+    saved_forces = cw.force_by_point;
+    const long long made0 = cw.cache.queries_made, skipped0 = cw.cache.queries_skipped;
+    // Predictor: the clamp moves to its new place, and the whole implant moves with it.
+    const Eigen::Vector3d base_move = (target - load_factor) * load.base_displacement_mm;
+    for (int i = 0; i <= n; ++i) {
+      ws.x[i] += base_move.x();
+      ws.y[i] += base_move.y();
+      ws.z[i] += base_move.z();
+    }
+    const NewtonOutcome o = newton_with_contact(ctx, ws, cw, target, result.residual_history);
+    if (!o.converged) {
+      ws.restore();
+      cw.force_by_point = saved_forces;
+      cw.cache.reset(cw.points.count());
+      if (++cuts > solver.max_step_cuts) {
+        result.failure_reason = fmt::format(
+            "no equilibrium at load factor {:.6g} after {} step cuts (last increment {:.3g}): {}", target, cuts - 1,
+            increment, o.reason);
+        break;
+      }
+      increment *= 0.5;
+      continue;
+    }
+    load_factor = target;
+    ContactStepRecord rec;
+    rec.load_factor = load_factor;
+    rec.newton_iterations = o.iterations;
+    rec.final_residual = o.residual;
+    rec.cuts_before = cuts;
+    rec.contact_iterations = o.contact_iterations;
+    rec.contact_converged = o.contact_converged;
+    rec.contact_residual = o.contact_residual;
+    rec.queries_made = cw.cache.queries_made - made0;
+    rec.queries_skipped = cw.cache.queries_skipped - skipped0;
+    record_diagnostics(ctx, ws, cw, load_factor, rec);
+    result.steps.push_back(rec);
+    collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.step_start_mm);
+    cuts = 0;
+    increment = std::min(nominal_increment, 2.0 * increment);
+  }
+  (void)base0;
+  result.converged = result.failure_reason.empty();
+  result.final_state = ws.state();
+  for (std::size_t i = 0; i < cw.contacts.size(); ++i) {
+    const Contact& c = cw.contacts[i];
+    const double* lambda = cw.force.data() + i * ctx.rows_per_contact;
+    if (!(lambda[0] > 0.0)) continue;
+    ContactForce f;
+    f.point = c.point;
+    f.position_mm = cw.positions_mm[c.point];
+    f.normal = c.normal;
+    f.force_N = contact_force(c, lambda, ctx.rows_per_contact);
+    f.normal_force_N = lambda[0];
+    f.gap_mm = c.gap_mm;
+    const double tangential = ctx.rows_per_contact == 3 ? std::hypot(lambda[1], lambda[2]) : 0.0;
+    f.slipping = contact::classify_contact(lambda[0], tangential, contact_spec.friction) ==
+                 contact::ContactStatus::slip;
+    result.final_contacts.push_back(f);
+  }
+  result.solve_time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace cisim

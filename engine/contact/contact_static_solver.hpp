@@ -1,0 +1,80 @@
+#pragma once
+/// @file contact_static_solver.hpp
+/// @brief Quasi-static equilibrium of the implant against rigid walls: load steps (tip loads and
+/// a prescribed motion of the clamp), each solved by Newton's method coupled with a frictional
+/// contact solve (Signorini + Coulomb, projected Gauss-Seidel on the Delassus operator).
+///
+/// One Newton iteration: evaluate the beam's out-of-balance force r at the iterate; query the
+/// walls at the collision points (skipping those provably far); factorise the block-tridiagonal
+/// tangent K; take the free update dq_f = -K^-1 r; build W = H K^-1 H^T from selected blocks of
+/// K^-1 (O(n + m^2), kernels/block_tridiagonal_inverse.hpp) and b = gap + H dq_f (normal) or
+/// slip-since-step-start + H dq_f (tangential); solve for the contact forces lambda; update by
+/// dq = dq_f + K^-1 H^T lambda. "coupled" mode iterates until the residual r - H^T lambda, the
+/// contact solve and the gaps all converge; "single_linearisation" does one iteration per load
+/// step (SOFA's scheme), whose error a test measures.
+
+#include "engine/beam/beam_model.hpp"
+#include "engine/beam/static_solver.hpp"
+#include "engine/contact/collision_points.hpp"
+#include "engine/geometry/surface_index.hpp"
+#include "engine/scene/scene.hpp"
+
+#include <string>
+#include <vector>
+
+namespace cisim {
+
+/// One accepted load step, with the diagnostics that show Signorini, Coulomb and balance held.
+struct ContactStepRecord {
+  double load_factor = 0.0;
+  Eigen::Vector3d base_position_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tip_position_mm = Eigen::Vector3d::Zero();
+  int newton_iterations = 0;
+  double final_residual = 0.0;            ///< relative out-of-balance force, contact included
+  int cuts_before = 0;
+  int contacts = 0;                       ///< contacts carrying a force
+  int stick = 0, slip = 0;
+  int contact_iterations = 0;             ///< Gauss-Seidel sweeps, summed over the step's solves
+  bool contact_converged = true;          ///< every contact solve of the step met its tolerance
+  double contact_residual = 0.0;          ///< complementarity residual of the last contact solve
+  Eigen::Vector3d wall_force_N = Eigen::Vector3d::Zero();  ///< sum of the walls' forces on the implant
+  double wall_normal_force_N = 0.0;       ///< sum of the normal force magnitudes
+  double wall_friction_force_N = 0.0;     ///< sum of the friction force magnitudes
+  Eigen::Vector3d base_reaction_force_N = Eigen::Vector3d::Zero();
+  Eigen::Vector3d base_reaction_moment_N_mm = Eigen::Vector3d::Zero();
+  double force_balance = 0.0;   ///< |reaction + tip load + wall forces| / force scale
+  double moment_balance = 0.0;  ///< the same for moments about the base, over force scale x length
+  double max_penetration_mm = 0.0;        ///< max(-gap) over the contacts, 0 if none penetrates
+  double max_cone_violation = 0.0;        ///< max(|lambda_t| - mu lambda_n) / force scale
+  long long queries_made = 0;             ///< proximity queries in this step
+  long long queries_skipped = 0;          ///< ... skipped because the point was provably far
+};
+
+/// A contact of the final state, for output.
+struct ContactForce {
+  int point = -1;
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  ///< on the centreline
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  Eigen::Vector3d force_N = Eigen::Vector3d::Zero();      ///< the wall's force on the implant
+  double normal_force_N = 0.0;
+  double gap_mm = 0.0;
+  bool slipping = false;
+};
+
+/// Everything a contact solve produces.
+struct ContactStaticResult {
+  bool converged = false;
+  std::string failure_reason;  ///< empty when converged
+  BeamState final_state;
+  std::vector<ContactStepRecord> steps;
+  std::vector<double> residual_history;
+  std::vector<ContactForce> final_contacts;
+  int collision_points = 0;
+  double solve_time_ms = 0.0;
+};
+
+/// Solves the scene's load steps against `wall`.
+ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec& load, const SolverSpec& solver,
+                                         const ContactSpec& contact, const SurfaceIndex& wall);
+
+}  // namespace cisim

@@ -1,0 +1,191 @@
+#pragma once
+/// @file coulomb_pgs.hpp
+/// @brief Frictional contact of one linearised quasi-static step: Signorini + Coulomb on the
+/// Delassus operator W = H K^-1 H^T, solved by projected block Gauss-Seidel with an exact
+/// minimisation on the Coulomb disk.
+///
+/// Problem. m contacts; a force lambda (N) produces the relative displacement
+///   u = W lambda + b   (mm),
+/// W (mm/N) dense, row-major, rows x rows with rows = m * rows_per_contact. Contact c owns rows
+/// [k c, k c + k), k = rows_per_contact: row 0 is the normal n, rows 1 and 2 the tangents t1, t2.
+/// b_n is the normal gap left if no contact force acts, b_t the tangential slip increment of the
+/// step if no contact force acts. Per contact:
+///   Signorini  0 <= lambda_n  _|_  u_n >= 0;
+///   Coulomb    |lambda_t| <= mu lambda_n; stick (|lambda_t| < mu lambda_n) => u_t = 0;
+///              slip => lambda_t = -mu lambda_n u_t / |u_t| (maximal dissipation).
+/// When every mu is 0 the caller uses rows_per_contact = 1: W is m x m and no tangential unknown
+/// exists at all (see rows_per_contact_for()).
+///
+/// Residual (dimensionless, what the tolerance is compared with). With the compliance scales
+///   w_n = mean over contacts of W_nn,  w_t = mean over contacts of (W_t1t1 + W_t2t2) / 2,
+///   rho_n = 1 / w_n,  rho_t = 1 / w_t,
+/// the natural-map residual of contact c (in N) is
+///   phi_n = min(lambda_n, rho_n u_n),
+///   phi_t = lambda_t - proj_{disk(mu lambda_n)}(lambda_t - rho_t u_t),
+/// which is zero exactly when contact c satisfies Signorini and Coulomb. It is divided by the
+/// force scale
+///   F = max( max_c |lambda_c|,  rho_n max_c max(-b_n, 0),  options.force_floor_N )
+/// (the largest contact force, or the force that would close the deepest free penetration at
+/// compliance w_n: tangential demand and open gaps are left out on purpose, so that a large push
+/// increment or a far-away wall does not loosen the tolerance). The reported residual is
+///   max_c sqrt(phi_n^2 + |phi_t|^2) / F,   and 0 when F = 0 (then lambda = 0 and phi = 0).
+///
+/// Sweep. Contacts are visited in index order (deterministic: same input, same bits). Visiting
+/// contact c fixes the others, r = u_c - W_cc lambda_c, and solves the local 3x3 problem
+/// exactly (to round-off), not by an averaged tangential diagonal:
+///  - for a trial lambda_n, lambda_t(lambda_n) is the exact minimiser of
+///    1/2 lt^T A lt + lt^T (r_t + W_tn lambda_n) over |lt| <= mu lambda_n, A = sym(W_tt):
+///    the free minimiser if inside (stick), else the KKT point (A + gamma I) lt = -c, |lt| = R,
+///    by safeguarded Newton on the secular equation in A's closed-form eigenbasis (slip);
+///  - lambda_n is a root of g(n) = n - max(0, -(r_n + W_nt lt(n)) / W_nn): by secant from the
+///    contact's previous lambda_n when it was pressed (continuation: this also keeps a wedged
+///    contact, held shut by friction although r_n >= 0), else 0 when r_n >= 0, else by a
+///    bracketed Illinois search on (0, inf). Plain alternation of normal and tangential updates
+///    cycles when mu |W_nt| > W_nn, which is why the root is solved for.
+/// Then u is updated with W's columns of the contact (contiguous when delassus_columns is given).
+/// Frictional Gauss-Seidel can fall into a cycle (Coulomb's law is not associated): when the best
+/// residual has not dropped by 1% within stall_window sweeps the relaxation is multiplied by
+/// stall_damping (down to min_relaxation); the report counts these cuts.
+///
+/// Nonsymmetric W (the tangent of a rotating beam is slightly so): the disk problem uses
+/// A = sym(W_tt) and carries the skew part S = W_tt - A in its linear term, lagged from the
+/// contact's previous force. At a fixed point A lt + S lt + c = W_tt lt + c = u_t, so a converged
+/// solution satisfies the law for W itself (u_t = 0 at stick, u_t = -gamma lt at slip), not for
+/// its symmetric part. W_nt and W_tn enter as they are.
+///
+/// The residual is evaluated after every sweep on the incrementally updated u, and confirmed on
+/// the exact u = W lambda + b before converged is set. The warm start's residual is checked
+/// first: a warm start that already meets the tolerance returns after 0 sweeps.
+///
+/// Polish (subspace minimisation). Gauss-Seidel is slow where contacts are nearly redundant: a
+/// beam's collision points a radius apart move almost together, and W has correlations near 1.
+/// Every polish_interval sweeps the solver guesses that the current active set and stick/slip
+/// states are the final ones and solves for them exactly: stick contacts get u_c = 0 (3 rows),
+/// slip contacts u_n = 0 with lambda_t = mu lambda_n along the current tangential force, frictionless
+/// ones u_n = 0. That square system is solved by Gaussian elimination with partial pivoting on M +
+/// eps I (eps = 1e-12 of its largest diagonal, which picks a near minimum-norm solution when
+/// redundant contacts make M singular). The result is kept only if it is feasible (lambda_n >= 0,
+/// stick forces inside the disk) and lowers the residual; the sweeps then go on from it, so a
+/// wrong guess costs time, never correctness.
+///
+/// No allocation inside solve_contact_pgs(): the caller owns the force and status spans and a
+/// PgsWorkspace, which grows only when it is smaller than the problem (reserve() it once for the
+/// largest contact count and it never allocates again).
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace cisim::contact {
+
+/// Status of one contact in a solution.
+enum class ContactStatus : std::uint8_t {
+  separated,  ///< lambda_n == 0: no force
+  stick,      ///< pressed, |lambda_t| strictly inside the disk mu lambda_n
+  slip,       ///< pressed, on the disk's boundary; also every pressed frictionless contact
+};
+
+/// Read-only view of one step's contact problem (nothing is copied).
+struct ContactProblem {
+  int contacts = 0;                              ///< m
+  int rows_per_contact = 3;                      ///< 3 (n, t1, t2) or 1 (normal only, every mu = 0)
+  std::span<const double> delassus_mm_per_N;     ///< W, rows x rows, row-major
+  std::span<const double> free_displacement_mm;  ///< b, rows values
+  std::span<const double> friction;              ///< mu, m values, >= 0
+  /// Optional W^T, row-major (W's columns contiguous), for the sweeps' column updates; pass W
+  /// itself when W is symmetric. Empty: W's columns are read with a stride of rows (slower for
+  /// large m, same result bit for bit when W^T is W's exact transpose).
+  std::span<const double> delassus_columns_mm_per_N = {};
+  /// Number of rows (unknowns).
+  int rows() const { return contacts * rows_per_contact; }
+};
+
+/// Rows per contact for these friction coefficients: 1 when every mu is 0, else 3.
+int rows_per_contact_for(std::span<const double> friction);
+
+/// Solver settings (the tolerance and the cap come from the scene).
+struct PgsOptions {
+  double tolerance = 1e-8;    ///< on the dimensionless residual defined in this file's header
+  int max_iterations = 500;   ///< sweeps over all contacts
+  double relaxation = 1.0;    ///< (over-)relaxation of each block update at the start, in (0, 2)
+  int stall_window = 10;      ///< sweeps without a 1% drop of the best residual before damping; 0: never damp
+  double stall_damping = 0.7; ///< factor on the relaxation at each stall, in (0, 1)
+  double min_relaxation = 0.05;  ///< the damping stops here
+  double force_floor_N = 0.0; ///< lower bound of the residual's force scale F
+  /// Every this many sweeps, try an exact solve on the current active set (see polish below);
+  /// 0: pure Gauss-Seidel.
+  int polish_interval = 8;
+  int polish_max_rows = 240;  ///< skip the polish when the active set has more rows than this
+};
+
+/// What a solve did. hit_iteration_cap is never silent: the caller must look at it.
+struct PgsReport {
+  int iterations = 0;              ///< sweeps done (0 when the warm start already met the tolerance)
+  bool converged = false;          ///< residual <= tolerance on the exact u = W lambda + b
+  bool hit_iteration_cap = false;  ///< stopped at max_iterations without converging
+  bool non_finite = false;         ///< a NaN or infinity appeared; lambda is then meaningless
+  double initial_residual = 0.0;   ///< residual of the warm start
+  double residual = 0.0;           ///< final residual
+  double force_scale_N = 0.0;      ///< F of the final residual
+  double final_relaxation = 1.0;   ///< relaxation in use at the end (below the option after stalls)
+  int relaxation_cuts = 0;         ///< times a stall damped the relaxation
+  int polishes_accepted = 0;       ///< active-set solves that lowered the residual and were kept
+  int separated = 0;               ///< contacts by status in the final solution
+  int stick = 0;
+  int slip = 0;
+};
+
+/// Caller-owned scratch of a solve: u and the per-contact block factors.
+struct PgsWorkspace {
+  std::vector<double> displacement_mm;  ///< u = W lambda + b, maintained during the sweeps
+  std::vector<double> block;            ///< per contact: 1 / W_nn, eigen-decomposition of sym(W_tt)
+  std::vector<double> polish_matrix, polish_rhs, polish_force, polish_displacement;  ///< active-set solve
+  std::vector<int> polish_unknown_row;  ///< for each unknown of the active-set solve: its row
+  std::vector<int> polish_state;        ///< per contact: 0 inactive, 1 stick, 2 slip
+  std::vector<double> polish_direction; ///< per slip contact: mu times the unit slip-force direction
+  /// Reserves room for problems up to this size, so that later solves never allocate.
+  void reserve(int contacts, int rows_per_contact);
+};
+
+/// Solves the step's contact problem in place: force_N (rows values) holds the warm start on entry
+/// (last step's forces, remapped, or zeros) and the solution on exit; status gets m values; u
+/// (= W lambda + b, exact) is left in workspace.displacement_mm. Throws std::invalid_argument on
+/// inconsistent sizes, a negative or non-finite mu, mu > 0 in the 1-row layout, a diagonal entry
+/// of W <= 0, or options out of range. A NaN or infinity in b, W or the warm start is reported
+/// (non_finite), not thrown.
+[[nodiscard]] PgsReport solve_contact_pgs(const ContactProblem& problem, const PgsOptions& options,
+                                          std::span<double> force_N, std::span<ContactStatus> status,
+                                          PgsWorkspace& workspace);
+
+/// u = W lambda + b (rows values) into displacement_mm.
+void relative_displacement(const ContactProblem& problem, std::span<const double> force_N,
+                           std::span<double> displacement_mm);
+
+/// The dimensionless residual defined above, for forces with their displacement u = W lambda + b.
+double complementarity_residual(const ContactProblem& problem, std::span<const double> force_N,
+                                std::span<const double> displacement_mm, double force_floor_N = 0.0);
+
+/// Status of one contact from its force: separated if lambda_n <= 0, stick if
+/// |lambda_t| < (1 - 1e-10) mu lambda_n, else slip.
+ContactStatus classify_contact(double normal_force_N, double tangential_force_N, double mu);
+
+/// Violations of Signorini and Coulomb by a given solution (0 for an exact one). Stick and slip
+/// are told apart by classify_contact().
+struct ContactInvariants {
+  double max_penetration_mm = 0.0;         ///< max -min(u_n, 0)
+  double max_negative_force_N = 0.0;       ///< max -min(lambda_n, 0)
+  double max_complementarity_N_mm = 0.0;   ///< max |lambda_n u_n|
+  double max_cone_violation_N = 0.0;       ///< max (|lambda_t| - mu lambda_n), 0 if inside (mu = 0 too)
+  double max_stick_slip_mm = 0.0;          ///< max |u_t| at stick contacts
+  double max_slip_misalignment_mm = 0.0;   ///< max |u_t| + u_t . lambda_t / |lambda_t| at slip contacts
+                                           ///< with lambda_t != 0 (0 iff u_t is along -lambda_t)
+  int separated = 0;
+  int stick = 0;
+  int slip = 0;
+};
+
+/// Evaluates the invariants of force_N; writes u = W lambda + b into displacement_mm (rows values).
+ContactInvariants evaluate_contact_invariants(const ContactProblem& problem, std::span<const double> force_N,
+                                              std::span<double> displacement_mm);
+
+}  // namespace cisim::contact

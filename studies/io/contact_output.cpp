@@ -1,0 +1,176 @@
+/// @file contact_output.cpp
+/// @brief Layout of the contact-solve HDF5 file: /centreline as in the static file,
+/// /load_history with the clamp's motion and reaction, /contact with the per-step Signorini,
+/// Coulomb and balance diagnostics and the final contacts, /solver; every dataset with `units`
+/// and a one-line `description`.
+
+#include "studies/io/contact_output.hpp"
+
+#include "studies/io/h5_file.hpp"
+#include "studies/io/h5_layout.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <vector>
+
+namespace cisim {
+namespace {
+
+using h5_layout::append;
+using h5_layout::put;
+using h5_layout::put_rows;
+
+/// The writer stores int32: query counts are clamped rather than wrapped, in the unlikely case
+/// that one step makes more than 2^31 of them.
+int to_int32(long long count) {
+  return static_cast<int>(std::clamp<long long>(count, std::numeric_limits<int>::min(),
+                                                std::numeric_limits<int>::max()));
+}
+
+/// /load_history: the load and the clamp, one row per accepted load step.
+void write_load_history(h5::Writer& out, const BeamScene& scene, const std::vector<ContactStepRecord>& steps) {
+  std::vector<double> load_factor, base_position, tip_position, tip_force, tip_moment, push_force;
+  std::vector<double> reaction_force, reaction_moment, residual;
+  std::vector<int> iterations, cuts;
+  for (const ContactStepRecord& step : steps) {
+    load_factor.push_back(step.load_factor);
+    append(base_position, step.base_position_mm);
+    append(tip_position, step.tip_position_mm);
+    append(tip_force, step.load_factor * scene.load.tip_force_N);
+    append(tip_moment, step.load_factor * scene.load.tip_moment_N_mm);
+    push_force.push_back(push_force_N(step, scene.base));
+    append(reaction_force, step.base_reaction_force_N);
+    append(reaction_moment, step.base_reaction_moment_N_mm);
+    iterations.push_back(step.newton_iterations);
+    residual.push_back(step.final_residual);
+    cuts.push_back(step.cuts_before);
+  }
+  put(out, "/load_history/load_factor", load_factor, "1",
+      "fraction of the scene's tip loads and base displacement applied at each accepted step");
+  put_rows(out, "/load_history/base_position", base_position, 3, "mm",
+           "clamped base node position at each accepted step, x y z");
+  put_rows(out, "/load_history/tip_position", tip_position, 3, "mm",
+           "tip node position at each accepted step, x y z");
+  put_rows(out, "/load_history/tip_force", tip_force, 3, "N",
+           "dead tip force applied at each accepted step, x y z");
+  put_rows(out, "/load_history/tip_moment", tip_moment, 3, "N*mm",
+           "dead tip moment applied at each accepted step, x y z");
+  put(out, "/load_history/push_force", push_force, "N",
+      "force the tool pushes the implant with along the base axis: base_reaction_force . base axis, "
+      "positive forward");
+  put_rows(out, "/load_history/base_reaction_force", reaction_force, 3, "N",
+           "force the clamp exerts on the implant at each accepted step, x y z");
+  put_rows(out, "/load_history/base_reaction_moment", reaction_moment, 3, "N*mm",
+           "moment the clamp exerts on the implant about the base node at each accepted step, x y z");
+  put(out, "/load_history/newton_iterations", iterations, "1", "Newton iterations the accepted step took");
+  put(out, "/load_history/residual", residual, "1",
+      "relative out-of-balance force, contact included, at which each step was accepted");
+  put(out, "/load_history/step_cuts", cuts, "1", "load-increment halvings before each step converged");
+}
+
+/// /contact, per step: how many contacts, how the contact solve went, what the walls carry.
+void write_contact_counts(h5::Writer& out, const std::vector<ContactStepRecord>& steps) {
+  std::vector<int> contacts, stick, slip, solver_iterations, solver_converged, made, skipped;
+  std::vector<double> solver_residual;
+  for (const ContactStepRecord& step : steps) {
+    contacts.push_back(step.contacts);
+    stick.push_back(step.stick);
+    slip.push_back(step.slip);
+    solver_iterations.push_back(step.contact_iterations);
+    solver_converged.push_back(step.contact_converged ? 1 : 0);
+    solver_residual.push_back(step.contact_residual);
+    made.push_back(to_int32(step.queries_made));
+    skipped.push_back(to_int32(step.queries_skipped));
+  }
+  put(out, "/contact/contacts", contacts, "1", "contacts carrying a force at the end of each accepted step");
+  put(out, "/contact/stick", stick, "1", "of those, contacts that stick (inside the friction cone)");
+  put(out, "/contact/slip", slip, "1", "of those, contacts that slip (on the friction cone)");
+  put(out, "/contact/solver_iterations", solver_iterations, "1",
+      "Gauss-Seidel sweeps of the contact solver, summed over the step's contact solves");
+  put(out, "/contact/solver_converged", solver_converged, "1",
+      "1 when every contact solve of the step met its tolerance, else 0");
+  put(out, "/contact/solver_residual", solver_residual, "1",
+      "relative complementarity residual of the step's last contact solve");
+  put(out, "/contact/queries_made", made, "1", "wall proximity queries made during the step");
+  put(out, "/contact/queries_skipped", skipped, "1",
+      "wall proximity queries skipped during the step because the point was provably far");
+}
+
+/// /contact, per step: the walls' forces and the balance, Signorini and Coulomb checks.
+void write_contact_forces(h5::Writer& out, const std::vector<ContactStepRecord>& steps) {
+  std::vector<double> wall_force, normal_force, friction_force, force_balance, moment_balance;
+  std::vector<double> penetration, cone_violation;
+  for (const ContactStepRecord& step : steps) {
+    append(wall_force, step.wall_force_N);
+    normal_force.push_back(step.wall_normal_force_N);
+    friction_force.push_back(step.wall_friction_force_N);
+    force_balance.push_back(step.force_balance);
+    moment_balance.push_back(step.moment_balance);
+    penetration.push_back(step.max_penetration_mm);
+    cone_violation.push_back(step.max_cone_violation);
+  }
+  put_rows(out, "/contact/wall_force", wall_force, 3, "N",
+           "sum of the walls' forces on the implant at each accepted step, x y z");
+  put(out, "/contact/wall_normal_force", normal_force, "N", "sum of the contacts' normal force magnitudes");
+  put(out, "/contact/wall_friction_force", friction_force, "N", "sum of the contacts' friction force magnitudes");
+  put(out, "/contact/force_balance", force_balance, "1",
+      "|base reaction + tip force + wall forces| over the force scale");
+  put(out, "/contact/moment_balance", moment_balance, "1",
+      "|moments of the same about the base| over force scale x length");
+  put(out, "/contact/max_penetration", penetration, "mm", "largest -gap over the contacts, 0 when none penetrates");
+  put(out, "/contact/max_cone_violation", cone_violation, "1",
+      "largest |friction force| - mu |normal force| over the contacts, over the force scale");
+}
+
+/// /contact/final_*: one row per contact of the final state.
+void write_final_contacts(h5::Writer& out, const std::vector<ContactForce>& contacts) {
+  std::vector<double> position, normal, force, normal_force, gap;
+  std::vector<int> point, slipping;
+  for (const ContactForce& c : contacts) {
+    point.push_back(c.point);
+    append(position, c.position_mm);
+    append(normal, c.normal);
+    append(force, c.force_N);
+    normal_force.push_back(c.normal_force_N);
+    gap.push_back(c.gap_mm);
+    slipping.push_back(c.slipping ? 1 : 0);
+  }
+  put(out, "/contact/final_point", point, "1", "collision point index of each final contact");
+  put_rows(out, "/contact/final_position", position, 3, "mm",
+           "centreline position of each final contact's collision point, x y z");
+  put_rows(out, "/contact/final_normal", normal, 3, "1", "unit wall normal at each final contact, toward the lumen");
+  put_rows(out, "/contact/final_force", force, 3, "N", "wall's force on the implant at each final contact, x y z");
+  put(out, "/contact/final_normal_force", normal_force, "N", "normal force magnitude at each final contact");
+  put(out, "/contact/final_gap", gap, "mm", "gap (signed distance minus local radius) at each final contact");
+  put(out, "/contact/final_slipping", slipping, "1", "1 when the final contact slips, 0 when it sticks");
+}
+
+/// /solver: the residual after every Newton iteration, and the solve time.
+void write_solver(h5::Writer& out, const ContactStaticResult& result) {
+  put(out, "/solver/residual_history", result.residual_history, "1",
+      "relative residual after every Newton iteration, in order, cut attempts included");
+  out.write_attribute("/solver", "solve_time_ms", result.solve_time_ms);
+}
+
+}  // namespace
+
+double push_force_N(const ContactStepRecord& step, const BaseSpec& base) {
+  return step.base_reaction_force_N.dot(base.axis);
+}
+
+void write_contact_result(const std::string& path, const BeamScene& scene, const ContactStaticResult& result,
+                          const std::string& resolved_scene_toml, const std::string& build_info) {
+  h5::Writer out = h5::Writer::create(path);
+  h5_layout::write_root_attributes(out, scene, h5_layout::status_text(result.converged, result.failure_reason),
+                                   resolved_scene_toml, build_info);
+  out.write_attribute("/", "collision_points", result.collision_points);
+  h5_layout::write_centreline(out, result.final_state);
+  write_load_history(out, scene, result.steps);
+  write_contact_counts(out, result.steps);
+  write_contact_forces(out, result.steps);
+  write_final_contacts(out, result.final_contacts);
+  write_solver(out, result);
+  out.commit();
+}
+
+}  // namespace cisim
