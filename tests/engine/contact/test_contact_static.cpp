@@ -30,6 +30,40 @@ TriangleMesh plane_mesh(double x0, double x1, double y0, double y1, double heigh
   return m;
 }
 
+/// A cylinder of radius r about the line through `centre` along axis `along` (0 = x, 2 = z),
+/// from a to b along it, with `segments` flat facets (one centred at angle `facet_centre_rad`
+/// about the axis) and normals pointing inward (toward the axis) or outward.
+TriangleMesh cylinder_mesh(double r, double a, double b, int segments, int rings, bool inward, int along,
+                           double facet_centre_rad = 0.0) {
+  TriangleMesh m;
+  m.name = "cylinder";
+  const int u = (along + 1) % 3, v = (along + 2) % 3;
+  for (int i = 0; i <= rings; ++i) {
+    for (int j = 0; j < segments; ++j) {
+      const double phi = facet_centre_rad + (j + 0.5) * 2.0 * std::numbers::pi / segments;
+      Eigen::Vector3d p = Eigen::Vector3d::Zero();
+      p[along] = a + (b - a) * i / rings;
+      p[u] = r * std::cos(phi);
+      p[v] = r * std::sin(phi);
+      m.vertices_mm.push_back(p);
+    }
+  }
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const int p0 = i * segments + j, p1 = i * segments + (j + 1) % segments;
+      const int q0 = p0 + segments, q1 = p1 + segments;
+      // (p0, p1, q1) winds about +along x ... ; its normal points outward, so flip for inward.
+      if (inward) {
+        m.triangles.push_back({p0, q1, p1});
+        m.triangles.push_back({p0, q0, q1});
+      } else {
+        m.triangles.push_back({p0, p1, q1});
+        m.triangles.push_back({p0, q1, q0});
+      }
+    }
+  return m;
+}
+
 /// A straight round rod along +x from `base`, 20 mm, d = 0.5 mm, E = 250 MPa.
 cisim::BeamModel rod(const Eigen::Vector3d& base, int elements = 20, double length_mm = 20.0, double diameter_mm = 0.5) {
   cisim::ImplantSpec implant;
@@ -40,12 +74,15 @@ cisim::BeamModel rod(const Eigen::Vector3d& base, int elements = 20, double leng
   return cisim::build_beam_model(implant, b);
 }
 
-/// Every step balances and obeys Signorini and Coulomb to these tolerances.
+/// Every step balances and obeys Signorini and Coulomb to these tolerances. Newton stops when
+/// the 2-norm of the nodal residuals is 1e-8 of the force scale; the global balance sums them,
+/// so it is bounded by sqrt(nodes) times that.
 void check_invariants(const ContactStaticResult& r) {
+  const double balance_bound = std::sqrt(static_cast<double>(r.final_state.node_count())) * 1e-8;
   for (const auto& s : r.steps) {
     INFO("load factor " << s.load_factor);
-    CHECK(s.force_balance < 1e-8);
-    CHECK(s.moment_balance < 1e-8);
+    CHECK(s.force_balance < balance_bound);
+    CHECK(s.moment_balance < balance_bound);
     CHECK(s.max_penetration_mm < 1e-6);
     CHECK(s.max_cone_violation < 1e-8);
     CHECK(s.contact_converged);
@@ -94,4 +131,69 @@ TEST_CASE("A cantilever stopped by a plane below its tip shares the load with th
   CHECK(last.tip_position_mm.z() == Approx(radius).margin(1e-6));
   // Before the tip reaches the plane (load factor 0.5) nothing touches.
   CHECK(r.steps.front().contacts == 0);
+}
+
+TEST_CASE("A rod pushed along a straight tube against a lateral load needs mu times the load",
+          "[contact][validation]") {
+  // The rod lies on the tube's bottom facet; a tip load presses it down, the clamp pushes it
+  // 1 mm along the tube. At slip the wall's friction, mu N, is all the push has to overcome.
+  const double tube_radius = 1.0, radius = 0.25, mu = 0.3, load_N = 2e-3;
+  const int facets = 32;
+  const double bottom = tube_radius * std::cos(std::numbers::pi / facets);
+  const SurfaceIndex wall(cylinder_mesh(tube_radius, -5, 30, facets, 35, true, 0, -0.5 * std::numbers::pi));
+  const cisim::BeamModel model = rod({0, 0, -(bottom - radius)});
+  cisim::LoadSpec load;
+  load.tip_force_N = {0, 0, -load_N};
+  load.base_displacement_mm = {1.0, 0, 0};
+  load.steps = 10;
+  ContactSpec contact;
+  contact.friction = mu;
+  const ContactStaticResult r = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, contact, wall);
+  INFO(r.failure_reason);
+  REQUIRE(r.converged);
+  check_invariants(r);
+  for (const auto& s : r.steps) {
+    const double push_N = s.base_reaction_force_N.x();
+    INFO("load factor " << s.load_factor << ": push " << push_N << " N, mu N " << mu * s.wall_normal_force_N << " N");
+    CHECK(s.wall_normal_force_N == Approx(s.load_factor * load_N).epsilon(1e-9));
+    CHECK(push_N == Approx(mu * s.wall_normal_force_N).epsilon(1e-6));
+    CHECK(s.slip >= 1);
+    CHECK(s.stick == 0);
+  }
+  CHECK(r.steps.back().base_position_mm.x() == Approx(1.0).epsilon(1e-12));
+}
+
+TEST_CASE("A soft rod drawn around a rigid post follows the capstan law", "[contact][validation]") {
+  // A rod wrapped a quarter turn round a post (radius 5 mm), pulled back at its clamp while a
+  // dead load T0 pulls its tip onward: sliding all along, the clamp's pull is T0 exp(mu theta).
+  // The rod is soft in bending (EI / R^2 is 0.4 % of T0) and stiff enough to stretch < 1 %.
+  const double post_radius = 5.0, d = 0.1, mu = 0.3, tip_load_N = 5e-3;
+  const double rho = post_radius + 0.5 * d;  // the centreline's radius
+  const double theta = 0.5 * std::numbers::pi;
+  const SurfaceIndex wall(cylinder_mesh(post_radius, -2, 2, 720, 4, false, 2));
+  cisim::ImplantSpec implant;
+  implant.elements = 80;
+  implant.sections.push_back({rho * theta, d, d, 100.0, 0.3, 1100.0, Eigen::Vector3d(0, 0, 1.0 / rho)});
+  cisim::BaseSpec base;
+  base.position_mm = {rho, 0, 0};
+  base.axis = {0, 1, 0};
+  base.normal = {-1, 0, 0};
+  const cisim::BeamModel model = cisim::build_beam_model(implant, base);
+  cisim::LoadSpec load;
+  load.tip_force_N = {-tip_load_N, 0, 0};
+  load.base_displacement_mm = {0, -1.0, 0};
+  load.steps = 10;
+  ContactSpec contact;
+  contact.friction = mu;
+  const ContactStaticResult r = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, contact, wall);
+  INFO(r.failure_reason);
+  REQUIRE(r.converged);
+  check_invariants(r);
+  const auto& last = r.steps.back();
+  const double pull_N = -last.base_reaction_force_N.y();
+  const double expected = tip_load_N * std::exp(mu * theta);
+  INFO("pull " << pull_N << " N, T0 exp(mu theta) " << expected << " N, ratio " << pull_N / tip_load_N
+       << " vs " << std::exp(mu * theta) << "; contacts " << last.contacts << " (" << last.slip << " slip)");
+  CHECK(pull_N == Approx(expected).epsilon(0.02));
+  CHECK(last.stick == 0);
 }
