@@ -8,6 +8,7 @@
 #include "kernels/block_tridiagonal_inverse.hpp"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
@@ -254,6 +255,8 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
         contact::solve_contact_pgs(problem, ctx.pgs, std::span<double>(cw.force.data(), static_cast<std::size_t>(m) * k),
                                    std::span<contact::ContactStatus>(cw.status.data(), m), cw.pgs);  // Signorini-Coulomb
     out.contact_iterations += report.iterations;
+    spdlog::debug("contact solve: {} contacts, {} sweeps, {} polishes kept, residual {:.3e}{}", m, report.iterations,
+                  report.polishes_accepted, report.residual, report.converged ? "" : " (not converged)");
     out.contact_residual = report.residual;
     if (!report.converged) out.contact_converged = false;
     if (report.non_finite) {
@@ -282,6 +285,8 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
   const bool single = ctx.spec.mode == "single_linearisation";
   for (int it = 0;; ++it) {
     const IterateCheck check = check_iterate(ctx, ws, cw, load_factor);
+    spdlog::debug("load {:.6g} Newton {}: residual {:.3e}, {} contacts within the margin, penetration {:.3e} mm",
+                  load_factor, it, check.residual, cw.contacts.size(), check.max_penetration_mm);
     out.residual = check.residual;
     out.iterations = it;
     history.push_back(check.residual);
@@ -384,6 +389,7 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
   ctx.pgs.tolerance = contact_spec.tolerance;
   ctx.pgs.max_iterations = contact_spec.max_iterations;
   ctx.pgs.force_floor_N = 1e-6 * ctx.force_scale_N;
+  ctx.pgs.polish_max_rows = 600;  // an implant lying along a wall has hundreds of active points
   double radius_max = 0.0;
   for (double r : cw.points.radius_mm) radius_max = std::max(radius_max, r);
   ctx.skin_mm = std::max(contact_spec.margin_mm, radius_max);

@@ -3,9 +3,14 @@
 #include "engine/contact/contact_static_solver.hpp"
 
 #include <catch2/catch.hpp>
+#include <spdlog/spdlog.h>
+
+#include <cstdlib>
 
 #include <cmath>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 namespace {
 
@@ -163,17 +168,22 @@ TEST_CASE("A rod pushed along a straight tube against a lateral load needs mu ti
   CHECK(r.steps.back().base_position_mm.x() == Approx(1.0).epsilon(1e-12));
 }
 
-TEST_CASE("A soft rod drawn around a rigid post follows the capstan law", "[contact][validation]") {
-  // A rod wrapped a quarter turn round a post (radius 5 mm), pulled back at its clamp while a
-  // dead load T0 pulls its tip onward: sliding all along, the clamp's pull is T0 exp(mu theta).
-  // The rod is soft in bending (EI / R^2 is 0.4 % of T0) and stiff enough to stretch < 1 %.
-  const double post_radius = 5.0, d = 0.1, mu = 0.3, tip_load_N = 5e-3;
+namespace {
+
+/// Pull at the clamp over the tip load for a rod (d = 0.1 mm) wrapped a quarter turn round a post
+/// (radius 5 mm), pulled back 1 mm while a dead load T0 (along -x) pulls its tip onward; returns
+/// the ratio and the tip's final angle about the post. T0 stretches the rod by `stretch`; the
+/// bending stiffness relative to the tension, EI / (R^2 T0), falls as 1 / stretch (0.4 % at 0.6 %).
+std::pair<double, double> capstan_ratio(double stretch, double mu) {
+  const double post_radius = 5.0, d = 0.1;
+  const double youngs_MPa = 100.0;
+  const double tip_load_N = stretch * youngs_MPa * std::numbers::pi * d * d / 4.0;
   const double rho = post_radius + 0.5 * d;  // the centreline's radius
   const double theta = 0.5 * std::numbers::pi;
   const SurfaceIndex wall(cylinder_mesh(post_radius, -2, 2, 720, 4, false, 2));
   cisim::ImplantSpec implant;
   implant.elements = 80;
-  implant.sections.push_back({rho * theta, d, d, 100.0, 0.3, 1100.0, Eigen::Vector3d(0, 0, 1.0 / rho)});
+  implant.sections.push_back({rho * theta, d, d, youngs_MPa, 0.3, 1100.0, Eigen::Vector3d(0, 0, 1.0 / rho)});
   cisim::BaseSpec base;
   base.position_mm = {rho, 0, 0};
   base.axis = {0, 1, 0};
@@ -186,14 +196,34 @@ TEST_CASE("A soft rod drawn around a rigid post follows the capstan law", "[cont
   ContactSpec contact;
   contact.friction = mu;
   const ContactStaticResult r = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, contact, wall);
-  INFO(r.failure_reason);
+  INFO("stretch " << stretch << ": " << r.failure_reason);
   REQUIRE(r.converged);
   check_invariants(r);
-  const auto& last = r.steps.back();
-  const double pull_N = -last.base_reaction_force_N.y();
-  const double expected = tip_load_N * std::exp(mu * theta);
-  INFO("pull " << pull_N << " N, T0 exp(mu theta) " << expected << " N, ratio " << pull_N / tip_load_N
-       << " vs " << std::exp(mu * theta) << "; contacts " << last.contacts << " (" << last.slip << " slip)");
-  CHECK(pull_N == Approx(expected).epsilon(0.02));
-  CHECK(last.stick == 0);
+  CHECK(r.steps.back().stick == 0);
+  const Eigen::Vector3d tip = r.steps.back().tip_position_mm;
+  return {-r.steps.back().base_reaction_force_N.y() / tip_load_N, std::atan2(tip.y(), tip.x())};
+}
+
+}  // namespace
+
+TEST_CASE("A soft rod drawn around a rigid post follows the capstan law", "[contact][validation]") {
+  // Sliding back 1 mm takes the tip round from 90 deg to phi_t, where the dead load (along -x)
+  // meets the rod at delta = 90 deg - phi_t: the tip's own contact gives a tension
+  // T0 (cos delta + mu sin delta) there, and the wrap from 0 to phi_t multiplies it by
+  // exp(mu phi_t) (Euler-Eytelwein).
+  if (std::getenv("CISIM_TEST_DEBUG")) spdlog::set_level(spdlog::level::debug);
+  const double mu = 0.3;
+  std::vector<double> error;
+  for (double stretch : {0.006, 0.024}) {
+    const auto [ratio, tip_angle] = capstan_ratio(stretch, mu);
+    const double delta = 0.5 * std::numbers::pi - tip_angle;
+    const double expected = (std::cos(delta) + mu * std::sin(delta)) * std::exp(mu * tip_angle);
+    error.push_back(ratio / expected - 1.0);
+    UNSCOPED_INFO("stretch " << stretch << ": pull / T0 " << ratio << ", tip at " << tip_angle << " rad, capstan "
+                  << expected << ", relative error " << error.back());
+  }
+  // The rod's bending stiffness is what separates it from a string: the error falls with
+  // EI / (R^2 T0), and the softer rod follows the string's law to 1e-3.
+  CHECK(std::abs(error[1]) < 0.5 * std::abs(error[0]));
+  CHECK(std::abs(error[1]) < 1e-3);
 }
