@@ -227,3 +227,32 @@ TEST_CASE("A soft rod drawn around a rigid post follows the capstan law", "[cont
   CHECK(std::abs(error[1]) < 0.5 * std::abs(error[0]));
   CHECK(std::abs(error[1]) < 1e-3);
 }
+
+TEST_CASE("One linearisation per step: its error against the coupled solve is measured", "[contact][validation]") {
+  // A cantilever bent far (the plane 4 mm, 20 % of its length, below it) onto a plane, in 8 and 32
+  // load steps: the single-linearisation mode takes one Newton and one contact solve per step and
+  // carries its residual forward.
+  const double radius = 0.25, delta = 4.0;
+  const cisim::BeamModel model = rod({0, 0, radius + delta}, 40);
+  const SurfaceIndex wall(plane_mesh(-5, 30, -5, 5, 0.0));
+  cisim::LoadSpec load;
+  load.tip_force_N = {0, 0, -6.0 * model.elements.bending_stiffness_N_mm2[0] * delta / 8000.0};
+  ContactSpec coupled, single;
+  single.mode = "single_linearisation";
+  std::vector<double> error;
+  for (int steps : {8, 32}) {
+    load.steps = steps;
+    const ContactStaticResult a = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, coupled, wall);
+    const ContactStaticResult b = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, single, wall);
+    REQUIRE(a.converged);
+    REQUIRE(b.converged);
+    const double fa = a.steps.back().wall_force_N.z(), fb = b.steps.back().wall_force_N.z();
+    error.push_back(std::abs(fb - fa) / fa);
+    UNSCOPED_INFO(steps << " steps: wall force coupled " << fa << " N, single " << fb << " N, relative error "
+                  << error.back() << "; final residual " << b.steps.back().final_residual << ", penetration "
+                  << b.steps.back().max_penetration_mm << " mm");
+  }
+  // Finer steps make the one-shot scheme's lag smaller; it is an approximation, never exact here.
+  CHECK(error[1] < error[0]);
+  CHECK(error[0] > 0.0);
+}
