@@ -80,6 +80,9 @@ void detect_contacts(const CollisionPoints& points, std::span<const Eigen::Vecto
     c.centre_mm = p;
     c.wall_point_mm = hit.point_mm;
     c.normal = hit.contact_normal;
+    // A point on the wall itself where the feature's pseudo-normal is undefined (faces whose
+    // normals cancel on a non-manifold edge) has no usable direction: no constraint this query.
+    if (!(std::abs(c.normal.norm() - 1.0) < 1e-6)) continue;
     tangent_basis(c.normal, c.tangent1, c.tangent2);
     c.gap_mm = hit.signed_distance_mm - r;
     c.feature = hit.feature;

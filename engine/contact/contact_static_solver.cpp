@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace cisim {
 namespace {
@@ -247,13 +248,29 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
       }
       cw.friction[i] = ctx.spec.friction;
     }
+    for (int i = 0; i < m; ++i) {
+      const double w_nn = cw.delassus[static_cast<std::size_t>(i * k) * (m * k) + i * k];
+      if (!(w_nn > 0.0)) {
+        const Contact& c = cw.contacts[i];
+        out.reason = fmt::format(
+            "contact at element {} (xi {:.3f}) has no normal compliance (W_nn = {:.3e} mm/N, normal [{:.3f}, {:.3f}, {:.3f}])",
+            c.element, c.xi, w_nn, c.normal.x(), c.normal.y(), c.normal.z());
+        return false;
+      }
+    }
     const contact::ContactProblem problem{
         m, k, std::span<const double>(cw.delassus.data(), static_cast<std::size_t>(m) * k * m * k),
         std::span<const double>(cw.free_displacement.data(), static_cast<std::size_t>(m) * k),
         std::span<const double>(cw.friction.data(), m)};
-    const contact::PgsReport report =
-        contact::solve_contact_pgs(problem, ctx.pgs, std::span<double>(cw.force.data(), static_cast<std::size_t>(m) * k),
+    contact::PgsReport report;
+    try {
+      report = contact::solve_contact_pgs(problem, ctx.pgs, std::span<double>(cw.force.data(), static_cast<std::size_t>(m) * k),
                                    std::span<contact::ContactStatus>(cw.status.data(), m), cw.pgs);  // Signorini-Coulomb
+    } catch (const std::invalid_argument& e) {
+      // An indefinite tangent (a pushed implant near buckling) makes W lose definiteness.
+      out.reason = fmt::format("the contact problem is not solvable by Gauss-Seidel: {}", e.what());
+      return false;
+    }
     out.contact_iterations += report.iterations;
     spdlog::debug("contact solve: {} contacts, {} sweeps, {} polishes kept, residual {:.3e}{}", m, report.iterations,
                   report.polishes_accepted, report.residual, report.converged ? "" : " (not converged)");

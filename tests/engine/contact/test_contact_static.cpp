@@ -1,6 +1,8 @@
 // The implant against rigid walls, solved by the engine: known answers (a rod on a plane, a
 // cantilever stopped by a plane) and the Signorini, Coulomb and balance invariants at every step.
 #include "engine/contact/contact_static_solver.hpp"
+#include "engine/geometry/mesh_io.hpp"
+#include "tests/support/shared_data.hpp"
 
 #include <catch2/catch.hpp>
 #include <spdlog/spdlog.h>
@@ -255,4 +257,34 @@ TEST_CASE("One linearisation per step: its error against the coupled solve is me
   // Finer steps make the one-shot scheme's lag smaller; it is an approximation, never exact here.
   CHECK(error[1] < error[0]);
   CHECK(error[0] > 0.0);
+}
+
+TEST_CASE("Stress: a rod pushed into the real segmented cochlea at mu = 0.65 and 1.5", "[contact][stress]") {
+  // The BeamAdapter scene's wire (radius 0.44 mm, E 250 MPa) from its start pose (-3, 1.5, 0.3)
+  // along +x, here with its whole 20 mm outside and pushed 6 mm in: the mesh is open, has
+  // non-manifold edges and large holes. What must hold: no NaN, no explosion, and either an
+  // equilibrium that satisfies the invariants or a failure that says why.
+  const auto wall_path = cisim::test::shared_data_file("beamadapter-cochlea/cochlea_wall.obj");
+  if (!wall_path) return;
+  const SurfaceIndex wall(cisim::load_mesh(*wall_path));
+  for (double mu : {0.65, 1.5}) {
+    const cisim::BeamModel model = rod({-23.0, 1.5, 0.3}, 20, 20.0, 0.88);
+    cisim::LoadSpec load;
+    load.base_displacement_mm = {6.0, 0, 0};
+    load.steps = 24;
+    ContactSpec contact;
+    contact.friction = mu;
+    const ContactStaticResult r = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, contact, wall);
+    const auto& last = r.steps.back();
+    UNSCOPED_INFO("mu " << mu << ": " << (r.converged ? "converged" : r.failure_reason) << "; " << r.steps.size()
+                  << " steps, tip " << last.tip_position_mm.transpose() << " mm, contacts " << last.contacts
+                  << ", push " << last.base_reaction_force_N.x() * 1e3 << " mN, queries " << last.queries_made << " made / "
+                  << last.queries_skipped << " skipped");
+    for (const auto& s : r.steps) {
+      CHECK(std::isfinite(s.tip_position_mm.norm()));
+      CHECK(s.tip_position_mm.norm() < 100.0);
+    }
+    if (r.converged) check_invariants(r);
+    else CHECK_FALSE(r.failure_reason.empty());
+  }
 }
