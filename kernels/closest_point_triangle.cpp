@@ -62,35 +62,35 @@ void triangle_lanes(const SimdBatch p[3], const SimdBatch a[3], const SimdBatch 
     const SimdBatch va = d3 * d6 - d5 * d4;
     const SimdBatch sum = va + vb + vc;
     const SimdBatch e43 = d4 - d3, e56 = d5 - d6;
-    const Mask shaped = detail::well_shaped(abx, aby, abz, acx, acy, acz);
+    const Mask shaped = detail::well_conditioned(abx, aby, abz, acx, acy, acz, dot3(apx, apy, apz, apx, apy, apz),
+                                                 dot3(bpx, bpy, bpz, bpx, bpy, bpz));
     const Mask in_ab = shaped & (vc <= zero) & (d1 >= zero) & (d3 <= zero) & (d1 - d3 > zero);
     const Mask in_ac = shaped & (vb <= zero) & (d2 >= zero) & (d6 <= zero) & (d2 - d6 > zero);
     const Mask in_bc = shaped & (va <= zero) & (e43 >= zero) & (e56 >= zero) & (e43 + e56 > zero);
     const Mask in_face = shaped & (sum > zero);
     const bool fallback = !xsimd::all(in_a | in_b | in_c | in_ab | in_ac | in_bc | in_face);
-    if (fallback || xsimd::any(in_face)) {
+    if (fallback) {
+      // The closest edge, or the plane projection when it is on the triangle and closer.
+      SimdBatch best_d2, q[3], dk;
+      segment_lanes(p, a, b, point, best_d2);
+      region = SimdBatch(static_cast<double>(TriangleRegion::edge0));
+      segment_lanes(p, b, c, q, dk);
+      Mask better = dk < best_d2;
+      best_d2 = lane_select(better, dk, best_d2);
+      assign(better, point, region, q[0], q[1], q[2], static_cast<double>(TriangleRegion::edge1));
+      segment_lanes(p, c, a, q, dk);
+      better = dk < best_d2;
+      best_d2 = lane_select(better, dk, best_d2);
+      assign(better, point, region, q[0], q[1], q[2], static_cast<double>(TriangleRegion::edge2));
+      const Mask on_triangle = detail::plane_projection(p, a, b, c, simd_select, q);
+      better = on_triangle & (detail::dist2(p[0], p[1], p[2], q[0], q[1], q[2]) < best_d2);
+      assign(better, point, region, q[0], q[1], q[2], static_cast<double>(TriangleRegion::face));
+    }
+    // Reverse priority: the scalar version's first region that holds is written last.
+    if (xsimd::any(in_face)) {
       const SimdBatch v = vb / sum, w = vc / sum;
-      const SimdBatch fx = a[0] + abx * v + acx * w, fy = a[1] + aby * v + acy * w, fz = a[2] + abz * v + acz * w;
-      if (fallback) {
-        // The closest edge, or the face point when it is on the triangle and closer.
-        SimdBatch best_d2, q[3], dk;
-        segment_lanes(p, a, b, point, best_d2);
-        region = SimdBatch(static_cast<double>(TriangleRegion::edge0));
-        segment_lanes(p, b, c, q, dk);
-        Mask better = dk < best_d2;
-        best_d2 = lane_select(better, dk, best_d2);
-        assign(better, point, region, q[0], q[1], q[2], static_cast<double>(TriangleRegion::edge1));
-        segment_lanes(p, c, a, q, dk);
-        better = dk < best_d2;
-        best_d2 = lane_select(better, dk, best_d2);
-        assign(better, point, region, q[0], q[1], q[2], static_cast<double>(TriangleRegion::edge2));
-        const SimdBatch one(1.0);
-        const Mask face_on_triangle = (sum > zero) & (v >= zero) & (w >= zero) & (v + w <= one);
-        better = face_on_triangle & (detail::dist2(p[0], p[1], p[2], fx, fy, fz) < best_d2);
-        assign(better, point, region, fx, fy, fz, static_cast<double>(TriangleRegion::face));
-      }
-      // Reverse priority: the scalar version's first region that holds is written last.
-      assign(in_face, point, region, fx, fy, fz, static_cast<double>(TriangleRegion::face));
+      assign(in_face, point, region, a[0] + abx * v + acx * w, a[1] + aby * v + acy * w, a[2] + abz * v + acz * w,
+             static_cast<double>(TriangleRegion::face));
     }
     if (xsimd::any(in_bc)) {
       const SimdBatch t = e43 / (e43 + e56);

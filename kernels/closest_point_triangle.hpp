@@ -11,15 +11,18 @@
 ///
 /// Numbering: edge 0 = (v0, v1), edge 1 = (v1, v2), edge 2 = (v2, v0); vertex k = v_k.
 /// Needles, slivers and zero-area triangles are handled. The vertex tests are plain dot
-/// products and always run; the edge and face tests use differences of products that cancel
-/// when the triangle is thin, so an ill-shaped triangle (squared sine of the angle at v0 at most
-/// kWellShaped) skips them, as does a point no region claims: the answer is then the closest of
-/// the three edges (a zero-length segment is its first end point), or Ericson's face point if its
-/// weights put it on the triangle and it is closer; the lowest region wins ties. The error is
-/// then at most what the thinness allows (a point on the triangle is never farther than its
-/// width from an edge). Each edge case also asks for a positive squared edge length.
+/// products and always run. The edge and face tests use differences of products that cancel
+/// when the triangle is thin, or small next to the point's distance; in such an ill-conditioned
+/// case (detail::well_conditioned), or when no region claims the point, they are skipped and the
+/// answer is the closest of the three edges (a zero-length segment is its first end point), or
+/// the projection onto the plane if that lies on the triangle, is closer and can be trusted
+/// (detail::plane_projection); the lowest region wins ties. The error is then what the
+/// triangle's own conditioning allows: one ulp of input tilts a sliver's plane by about
+/// eps * longest edge / smallest altitude, and the edges alone are within the inradius of the
+/// truth. Each edge case also asks for a positive squared edge length.
 
 #include <cstdint>
+#include <limits>
 
 namespace cisim::kernels {
 
@@ -43,9 +46,9 @@ constexpr int edge_of(TriangleRegion r) { return static_cast<int>(r) - 1; }
 /// The local vertex (0..2) of a vertex region.
 constexpr int vertex_of(TriangleRegion r) { return static_cast<int>(r) - 4; }
 
-/// Triangles whose squared sine of the angle at vertex 0 is at most this (about 0.06 degrees, or
-/// as close to 180) take the edge-based path (see closest_point_triangle).
-inline constexpr double kWellShaped = 1e-6;
+/// Conditioning threshold of the edge and face tests (see detail::well_conditioned): a squared
+/// sine of 1e-4 is an angle of about 0.6 degrees (or as close to 180).
+inline constexpr double kWellShaped = 1e-4;
 
 /// Result of one query: the closest point, its squared distance to the query, and its region.
 struct ClosestPointResult {
@@ -85,14 +88,66 @@ inline T segment_parameter(const T& ex, const T& ey, const T& ez, const T& apx, 
   return select(less(zero, len2), select(less(t, zero), zero, select(less(one, t), one, t)), zero);
 }
 
-/// The triangle with edges ab and ac from its first vertex is well shaped: the squared sine of
-/// the angle between them, |ab x ac|^2 / (|ab|^2 |ac|^2), exceeds kWellShaped.
+/// The edge and face tests can be trusted for triangle (a, b, c) and point p: with
+/// n2 = |ab x ac|^2 (twice the area, squared), the squared sine of the angle at a,
+/// n2 / (|ab|^2 |ac|^2), exceeds kWellShaped, and so does n2 / (|ab| |ac| |ap| |bp|). The first
+/// catches needles and slivers; the second a point far from a small or thin triangle, where the
+/// products in the tests cancel in proportion to |ap| |bp| (a tiny edge among large coordinates).
 template <class T>
-inline auto well_shaped(const T& abx, const T& aby, const T& abz, const T& acx, const T& acy, const T& acz) {
+inline auto well_conditioned(const T& abx, const T& aby, const T& abz, const T& acx, const T& acy, const T& acz,
+                             const T& ap2, const T& bp2) {
   const T nx = aby * acz - abz * acy, ny = abz * acx - abx * acz, nz = abx * acy - aby * acx;
   const T n2 = dot3(nx, ny, nz, nx, ny, nz);
   const T ab2 = dot3(abx, aby, abz, abx, aby, abz), ac2 = dot3(acx, acy, acz, acx, acy, acz);
-  return n2 > T(kWellShaped) * (ab2 * ac2);
+  const T k(kWellShaped);
+  return (n2 > k * (ab2 * ac2)) & (n2 * n2 > (k * k) * ((ab2 * ac2) * (ap2 * bp2)));
+}
+
+/// Projects p onto the plane of triangle (a, b, c) and says whether the projection q lies on the
+/// triangle (edges included) and is to be trusted. The normal is the cross product of the two
+/// edges e1, e2 at the vertex o opposite the longest edge (length L), the pair with the smallest
+/// product of lengths and so the smallest rounding (at a needle's blunt end, not its tip). Its
+/// direction is known to about 4 eps / sin(angle at o), so the distance to about
+/// 4 eps |p - o| / sin; the edges alone are within the inradius, at least sin |e1| |e2| / (3 L),
+/// of the truth. The plane is trusted where its bound is the smaller one:
+/// sin^2 > 16 eps |p - o| L / (|e1| |e2|), tested squared.
+template <class T, class Select>
+inline auto plane_projection(const T p[3], const T a[3], const T b[3], const T c[3], Select select, T q[3]) {
+  const T zero(0.0), one(1.0);
+  T ab[3], bc[3], ca[3];
+  for (int j = 0; j < 3; ++j) ab[j] = b[j] - a[j], bc[j] = c[j] - b[j], ca[j] = a[j] - c[j];
+  const T ab2 = dot3(ab[0], ab[1], ab[2], ab[0], ab[1], ab[2]);
+  const T bc2 = dot3(bc[0], bc[1], bc[2], bc[0], bc[1], bc[2]);
+  const T ca2 = dot3(ca[0], ca[1], ca[2], ca[0], ca[1], ca[2]);
+  const auto at_a = (bc2 >= ab2) & (bc2 >= ca2);
+  const auto at_b = ca2 >= ab2;  // when not at a
+  // Pivot o with e1 to the next vertex and e2 to the previous: e1 x e2 has the winding's sign.
+  T o[3], e1[3], e2[3];
+  for (int j = 0; j < 3; ++j) {
+    o[j] = select(at_a, a[j], select(at_b, b[j], c[j]));
+    e1[j] = select(at_a, ab[j], select(at_b, bc[j], ca[j]));
+    e2[j] = select(at_a, zero - ca[j], select(at_b, zero - ab[j], zero - bc[j]));
+  }
+  const T nx = e1[1] * e2[2] - e1[2] * e2[1], ny = e1[2] * e2[0] - e1[0] * e2[2], nz = e1[0] * e2[1] - e1[1] * e2[0];
+  const T n2 = dot3(nx, ny, nz, nx, ny, nz);
+  const T e12 = dot3(e1[0], e1[1], e1[2], e1[0], e1[1], e1[2]), e22 = dot3(e2[0], e2[1], e2[2], e2[0], e2[1], e2[2]);
+  const T pox = p[0] - o[0], poy = p[1] - o[1], poz = p[2] - o[2];
+  const T h = dot3(pox, poy, poz, nx, ny, nz);
+  const T po2 = dot3(pox, poy, poz, pox, poy, poz);
+  const T longest2 = select(at_a, bc2, select(at_b, ca2, ab2));
+  const T bound(16.0 * 16.0 * std::numeric_limits<double>::epsilon() * std::numeric_limits<double>::epsilon());
+  const auto trusted = n2 * n2 > bound * ((po2 * longest2) * (e12 * e22));
+  const T t = h / select(n2 > zero, n2, one);
+  q[0] = p[0] - t * nx;
+  q[1] = p[1] - t * ny;
+  q[2] = p[2] - t * nz;
+  // Edge functions: q is on the triangle when it is on the inner side of all three edges.
+  const auto side = [&](const T u[3], const T v[3]) {
+    const T ux = u[0] - q[0], uy = u[1] - q[1], uz = u[2] - q[2];
+    const T vx = v[0] - q[0], vy = v[1] - q[1], vz = v[2] - q[2];
+    return dot3(uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx, nx, ny, nz) >= zero;
+  };
+  return (n2 > zero) & trusted & side(b, c) & side(c, a) & side(a, b);
 }
 
 }  // namespace detail
@@ -118,7 +173,7 @@ inline ClosestPointResult closest_point_triangle(const double p[3], const double
                                                  const double c[3]) {
   using detail::dist2;
   using detail::dot3;
-  using detail::well_shaped;
+  using detail::well_conditioned;
   ClosestPointResult r{};
   const auto finish = [&](double x, double y, double z, TriangleRegion region) {
     r.point[0] = x;
@@ -151,9 +206,8 @@ inline ClosestPointResult closest_point_triangle(const double p[3], const double
   const double vb = d5 * d2 - d1 * d6;
   const double va = d3 * d6 - d5 * d4;
   const double sum = va + vb + vc;
-  const double v = vb / sum, w = vc / sum;
-  const double fx = a[0] + abx * v + acx * w, fy = a[1] + aby * v + acy * w, fz = a[2] + abz * v + acz * w;
-  if (well_shaped(abx, aby, abz, acx, acy, acz)) {
+  if (well_conditioned(abx, aby, abz, acx, acy, acz, dot3(apx, apy, apz, apx, apy, apz),
+                       dot3(bpx, bpy, bpz, bpx, bpy, bpz))) {
     if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 && d1 - d3 > 0.0) {
       const double t = d1 / (d1 - d3);
       return finish(a[0] + t * abx, a[1] + t * aby, a[2] + t * abz, TriangleRegion::edge0);
@@ -168,11 +222,15 @@ inline ClosestPointResult closest_point_triangle(const double p[3], const double
       return finish(b[0] + t * (c[0] - b[0]), b[1] + t * (c[1] - b[1]), b[2] + t * (c[2] - b[2]),
                     TriangleRegion::edge1);
     }
-    if (sum > 0.0) return finish(fx, fy, fz, TriangleRegion::face);
+    if (sum > 0.0) {
+      const double v = vb / sum, w = vc / sum;
+      return finish(a[0] + abx * v + acx * w, a[1] + aby * v + acy * w, a[2] + abz * v + acz * w,
+                    TriangleRegion::face);
+    }
   }
 
-  // Ill-shaped, or no region held: the closest of the three edges, or the face point when its
-  // weights put it on the triangle and it is closer (the lowest region on ties).
+  // Ill-conditioned, or no region held: the closest of the three edges, or the projection onto
+  // the plane when it is on the triangle and closer (the lowest region on ties).
   const double* ends[3][2] = {{a, b}, {b, c}, {c, a}};
   double best[3];
   double best_d2 = closest_point_segment(p, a, b, best);
@@ -188,8 +246,10 @@ inline ClosestPointResult closest_point_triangle(const double p[3], const double
       region = static_cast<TriangleRegion>(1 + k);
     }
   }
-  const bool face_on_triangle = sum > 0.0 && v >= 0.0 && w >= 0.0 && v + w <= 1.0;
-  if (face_on_triangle && dist2(p[0], p[1], p[2], fx, fy, fz) < best_d2) return finish(fx, fy, fz, TriangleRegion::face);
+  const auto sel = [](bool m, double x, double y) { return m ? x : y; };
+  double q[3];
+  if (detail::plane_projection(p, a, b, c, sel, q) && dist2(p[0], p[1], p[2], q[0], q[1], q[2]) < best_d2)
+    return finish(q[0], q[1], q[2], TriangleRegion::face);
   return finish(best[0], best[1], best[2], region);
 }
 

@@ -34,26 +34,46 @@ ClosestPointResult scalar(const Pair& x) {
   return cisim::kernels::closest_point_triangle(x.p.data(), x.a.data(), x.b.data(), x.c.data());
 }
 
-/// Independent reference, in long double: the projection onto the plane (through the normal
-/// ab x ac) when its sub-triangle areas say it is inside, else the closest of the three segments.
+/// Extended precision for the reference: quadruple where the compiler has it (slivers' planes
+/// are ill-conditioned enough to defeat long double), else long double.
+#ifdef __SIZEOF_FLOAT128__
+using Wide = __float128;
+#else
+using Wide = long double;
+#endif
+
+/// Three wide numbers; only + - * / and comparisons (no library calls).
+struct W3 {
+  Wide x, y, z;
+};
+W3 wide(const Vec& v) { return {v.x(), v.y(), v.z()}; }
+W3 operator-(const W3& a, const W3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+W3 operator+(const W3& a, const W3& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+W3 operator*(Wide s, const W3& a) { return {s * a.x, s * a.y, s * a.z}; }
+Wide dot(const W3& a, const W3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+W3 cross(const W3& a, const W3& b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+
+/// Independent reference, in extended precision: the projection onto the plane (through the
+/// normal ab x ac) when its sub-triangle areas say it is inside, else the closest of the three
+/// segments. Returns the squared distance.
 double reference_squared_distance(const Pair& x) {
-  using L = long double;
-  using V = Eigen::Matrix<L, 3, 1>;
-  const V p = x.p.cast<L>(), a = x.a.cast<L>(), b = x.b.cast<L>(), c = x.c.cast<L>();
-  const auto seg = [&](const V& s, const V& e) {
-    const V d = e - s;
-    const L len2 = d.squaredNorm();
-    const L t = len2 > 0 ? std::clamp((p - s).dot(d) / len2, L(0), L(1)) : L(0);
-    return (p - (s + t * d)).squaredNorm();
+  const W3 p = wide(x.p), a = wide(x.a), b = wide(x.b), c = wide(x.c);
+  const auto seg = [&](const W3& s, const W3& e) {
+    const W3 d = e - s;
+    const Wide len2 = dot(d, d);
+    Wide t = len2 > 0 ? dot(p - s, d) / len2 : Wide(0);
+    t = t < 0 ? Wide(0) : (t > 1 ? Wide(1) : t);
+    const W3 r = p - (s + t * d);
+    return dot(r, r);
   };
-  L best = std::min({seg(a, b), seg(b, c), seg(c, a)});
-  const V n = (b - a).cross(c - a);
-  const L n2 = n.squaredNorm();
+  Wide best = std::min({seg(a, b), seg(b, c), seg(c, a)});
+  const W3 n = cross(b - a, c - a);
+  const Wide n2 = dot(n, n);
   if (n2 > 0) {
-    const L h = (p - a).dot(n);
-    const V q = p - (h / n2) * n;
-    const bool inside = (b - q).cross(c - q).dot(n) >= 0 && (c - q).cross(a - q).dot(n) >= 0 &&
-                        (a - q).cross(b - q).dot(n) >= 0;
+    const Wide h = dot(p - a, n);
+    const W3 q = p - (h / n2) * n;
+    const bool inside = dot(cross(b - q, c - q), n) >= 0 && dot(cross(c - q, a - q), n) >= 0 &&
+                        dot(cross(a - q, b - q), n) >= 0;
     if (inside) best = std::min(best, h * h / n2);
   }
   return static_cast<double>(best);
@@ -81,6 +101,13 @@ std::vector<Pair> make_pairs(int n, unsigned seed) {
     } else if (kind == 2) {
       // Needle: two vertices almost equal.
       x.c = x.b + rvec() * std::pow(10.0, -4.0 - 8.0 * u01(rng));
+    } else if (kind == 4) {
+      // Needle the other way: the first two vertices almost equal, the tip at c.
+      x.b = x.a + rvec() * std::pow(10.0, -4.0 - 8.0 * u01(rng));
+    } else if (kind == 5) {
+      // Sliver with its obtuse angle, near 180 degrees, at a: a almost on segment bc.
+      const double t = u01(rng);
+      x.a = x.b + t * (x.c - x.b) + rvec() * std::pow(10.0, -3.0 - 10.0 * u01(rng));
     } else if (kind == 3) {
       // Zero area, exactly: collinear (dyadic parameters keep it exact) or all equal.
       x.c = (i % 20 == 3) ? x.a : Vec(x.a + 0.5 * (x.b - x.a));

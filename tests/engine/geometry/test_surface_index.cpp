@@ -188,8 +188,8 @@ TEST_CASE("surface index: topology of the procedural tube", "[geometry][surface_
   const int nt = 32, nz = 20;
   const SurfaceIndex index(wavy_tube(nt, nz));
   const auto& topo = index.topology();
-  // Tube: 2 open rims (nt edges each) + the hole's rim (3x3 quads: 12 edges); fin: 2*5 triangles,
-  // outer boundary 5 + 1 + 1 inner edges... counted below from first principles.
+  // Boundary: the tube's 2 open ends (nt edges each), the hole's rim (a 3x3 block of quads: 12
+  // edges) and the fin's free edges (its inner edge, one per quad, and its 2 ends).
   const int fin_quads = (2 * nz) / 5 - nz / 5;
   CHECK(topo.non_manifold_edges == fin_quads);  // the tube edges the fin hangs on
   CHECK(topo.max_triangles_per_edge == 3);
