@@ -288,3 +288,45 @@ TEST_CASE("Stress: a rod pushed into the real segmented cochlea at mu = 0.65 and
     else CHECK_FALSE(r.failure_reason.empty());
   }
 }
+
+TEST_CASE("A rod on a plane, loaded at an angle, sticks for tan(alpha) < mu and slides beyond",
+          "[contact][validation]") {
+  // The tip load leans alpha from the plane's normal, along the rod. Stuck, the tip cannot move,
+  // the rod does not stretch and the contact carries all of F sin(alpha). Sliding, the contact
+  // carries mu F cos(alpha) and the rest stretches the rod: the tip moves by the excess times L / EA.
+  const double radius = 0.25, mu = 0.3, force_N = 2e-3, length_mm = 20.0;
+  const SurfaceIndex wall(plane_mesh(-5, 30, -5, 5, 0.0));
+  const cisim::BeamModel model = rod({0, 0, radius});
+  const double ea = model.elements.axial_stiffness_N[0];
+  ContactSpec contact;
+  contact.friction = mu;
+  for (double tan_alpha : {0.5 * mu, 2.0 * mu}) {
+    const double alpha = std::atan(tan_alpha);
+    cisim::LoadSpec load;
+    load.tip_force_N = {force_N * std::sin(alpha), 0, -force_N * std::cos(alpha)};
+    load.steps = 4;
+    const ContactStaticResult r = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, contact, wall);
+    INFO("tan(alpha) = " << tan_alpha << ": " << r.failure_reason);
+    REQUIRE(r.converged);
+    check_invariants(r);
+    const auto& last = r.steps.back();
+    const double tip_move_mm = last.tip_position_mm.x() - length_mm;
+    const double friction_N = -last.wall_force_N.x();
+    INFO("friction " << friction_N << " N, tip moved " << tip_move_mm << " mm, " << last.stick << " stick, "
+         << last.slip << " slip");
+    CHECK(last.wall_normal_force_N == Approx(force_N * std::cos(alpha)).epsilon(1e-9));
+    if (tan_alpha < mu) {
+      // Two collision points may share the load, and how they share it is not unique: one of
+      // them may sit on its cone. Together they stay inside: friction below mu N.
+      CHECK(last.stick >= 1);
+      CHECK(friction_N < mu * last.wall_normal_force_N);
+      CHECK(friction_N == Approx(force_N * std::sin(alpha)).epsilon(1e-6));
+      CHECK(std::abs(tip_move_mm) < 1e-9);
+    } else {
+      const double excess_N = force_N * (std::sin(alpha) - mu * std::cos(alpha));
+      CHECK(last.stick == 0);
+      CHECK(friction_N == Approx(mu * force_N * std::cos(alpha)).epsilon(1e-6));
+      CHECK(tip_move_mm == Approx(excess_N * length_mm / ea).epsilon(1e-3));
+    }
+  }
+}
