@@ -14,6 +14,7 @@ add_executable(cisim_tests
   engine/geometry/test_surface_index.cpp
   studies/io/test_h5_file.cpp
   validation/test_beam_validation.cpp
+  validation/test_contact_validation.cpp
   studies/test_cli.cpp
 )
 target_link_libraries(cisim_tests PRIVATE cisim_io cisim_engine cisim_kernels Catch2::Catch2WithMain

@@ -372,6 +372,14 @@ void record_diagnostics(const StepContext& ctx, BeamWorkspace& ws, const Contact
     rec.base_reaction_force_N[d] = ws.element_force(0, d);
     rec.base_reaction_moment_N_mm[d] = ws.element_force(0, 3 + d);
   }
+  // A contact on the first element puts (1 - xi) of its force on the clamped node: the clamp
+  // takes that part directly, so the tool feels the element's force less it (its moment about
+  // the base node is zero).
+  for (std::size_t i = 0; i < cw.contacts.size(); ++i) {
+    const Contact& c = cw.contacts[i];
+    if (c.element != 0) continue;
+    rec.base_reaction_force_N -= (1.0 - c.xi) * contact_force(c, cw.force.data() + i * k, k);
+  }
   largest_N = std::max({largest_N, rec.base_reaction_force_N.norm(), ctx.force_scale_N});
   const Eigen::Vector3d tip_force = load_factor * ctx.tip_load.head<3>();
   const Eigen::Vector3d tip_moment = load_factor * ctx.tip_load.tail<3>();

@@ -3,6 +3,7 @@
 #include "engine/contact/contact_static_solver.hpp"
 #include "engine/geometry/mesh_io.hpp"
 #include "tests/support/shared_data.hpp"
+#include "tests/support/test_meshes.hpp"
 
 #include <catch2/catch.hpp>
 #include <spdlog/spdlog.h>
@@ -20,56 +21,8 @@ using cisim::ContactSpec;
 using cisim::ContactStaticResult;
 using cisim::SurfaceIndex;
 using cisim::TriangleMesh;
-
-/// A rectangle z = height over [x0, x1] x [y0, y1], split in triangles, normal +z (the free side).
-TriangleMesh plane_mesh(double x0, double x1, double y0, double y1, double height, int divisions = 4) {
-  TriangleMesh m;
-  m.name = "plane";
-  for (int j = 0; j <= divisions; ++j)
-    for (int i = 0; i <= divisions; ++i)
-      m.vertices_mm.emplace_back(x0 + (x1 - x0) * i / divisions, y0 + (y1 - y0) * j / divisions, height);
-  for (int j = 0; j < divisions; ++j)
-    for (int i = 0; i < divisions; ++i) {
-      const int a = j * (divisions + 1) + i, b = a + 1, c = a + divisions + 1, d = c + 1;
-      m.triangles.push_back({a, b, d});
-      m.triangles.push_back({a, d, c});
-    }
-  return m;
-}
-
-/// A cylinder of radius r about the line through `centre` along axis `along` (0 = x, 2 = z),
-/// from a to b along it, with `segments` flat facets (one centred at angle `facet_centre_rad`
-/// about the axis) and normals pointing inward (toward the axis) or outward.
-TriangleMesh cylinder_mesh(double r, double a, double b, int segments, int rings, bool inward, int along,
-                           double facet_centre_rad = 0.0) {
-  TriangleMesh m;
-  m.name = "cylinder";
-  const int u = (along + 1) % 3, v = (along + 2) % 3;
-  for (int i = 0; i <= rings; ++i) {
-    for (int j = 0; j < segments; ++j) {
-      const double phi = facet_centre_rad + (j + 0.5) * 2.0 * std::numbers::pi / segments;
-      Eigen::Vector3d p = Eigen::Vector3d::Zero();
-      p[along] = a + (b - a) * i / rings;
-      p[u] = r * std::cos(phi);
-      p[v] = r * std::sin(phi);
-      m.vertices_mm.push_back(p);
-    }
-  }
-  for (int i = 0; i < rings; ++i)
-    for (int j = 0; j < segments; ++j) {
-      const int p0 = i * segments + j, p1 = i * segments + (j + 1) % segments;
-      const int q0 = p0 + segments, q1 = p1 + segments;
-      // (p0, p1, q1) winds about +along x ... ; its normal points outward, so flip for inward.
-      if (inward) {
-        m.triangles.push_back({p0, q1, p1});
-        m.triangles.push_back({p0, q0, q1});
-      } else {
-        m.triangles.push_back({p0, p1, q1});
-        m.triangles.push_back({p0, q1, q0});
-      }
-    }
-  return m;
-}
+using cisim::test::cylinder_mesh;
+using cisim::test::plane_mesh;
 
 /// A straight round rod along +x from `base`, 20 mm, d = 0.5 mm, E = 250 MPa.
 cisim::BeamModel rod(const Eigen::Vector3d& base, int elements = 20, double length_mm = 20.0, double diameter_mm = 0.5) {
@@ -147,7 +100,8 @@ TEST_CASE("A rod pushed along a straight tube against a lateral load needs mu ti
   const double tube_radius = 1.0, radius = 0.25, mu = 0.3, load_N = 2e-3;
   const int facets = 32;
   const double bottom = tube_radius * std::cos(std::numbers::pi / facets);
-  const SurfaceIndex wall(cylinder_mesh(tube_radius, -5, 30, facets, 35, true, 0, -0.5 * std::numbers::pi));
+  TriangleMesh tube = cylinder_mesh(tube_radius, -5, 30, facets, 35, true, 0, -0.5 * std::numbers::pi);
+  const SurfaceIndex wall(tube);
   const cisim::BeamModel model = rod({0, 0, -(bottom - radius)});
   cisim::LoadSpec load;
   load.tip_force_N = {0, 0, -load_N};

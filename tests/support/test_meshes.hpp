@@ -1,0 +1,62 @@
+#pragma once
+/// @file test_meshes.hpp
+/// @brief Walls with known geometry for contact tests: a plane and a faceted cylinder.
+
+#include "engine/geometry/triangle_mesh.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace cisim::test {
+
+/// A rectangle z = height over [x0, x1] x [y0, y1], split in triangles, normal +z (the free side).
+inline TriangleMesh plane_mesh(double x0, double x1, double y0, double y1, double height, int divisions = 4) {
+  TriangleMesh m;
+  m.name = "plane";
+  for (int j = 0; j <= divisions; ++j)
+    for (int i = 0; i <= divisions; ++i)
+      m.vertices_mm.emplace_back(x0 + (x1 - x0) * i / divisions, y0 + (y1 - y0) * j / divisions, height);
+  for (int j = 0; j < divisions; ++j)
+    for (int i = 0; i < divisions; ++i) {
+      const int a = j * (divisions + 1) + i, b = a + 1, c = a + divisions + 1, d = c + 1;
+      m.triangles.push_back({a, b, d});
+      m.triangles.push_back({a, d, c});
+    }
+  return m;
+}
+
+/// A cylinder of radius r about the line through `centre` along axis `along` (0 = x, 2 = z),
+/// from a to b along it, with `segments` flat facets (one centred at angle `facet_centre_rad`
+/// about the axis) and normals pointing inward (toward the axis) or outward.
+inline TriangleMesh cylinder_mesh(double r, double a, double b, int segments, int rings, bool inward, int along,
+                           double facet_centre_rad = 0.0) {
+  TriangleMesh m;
+  m.name = "cylinder";
+  const int u = (along + 1) % 3, v = (along + 2) % 3;
+  for (int i = 0; i <= rings; ++i) {
+    for (int j = 0; j < segments; ++j) {
+      const double phi = facet_centre_rad + (j + 0.5) * 2.0 * std::numbers::pi / segments;
+      Eigen::Vector3d p = Eigen::Vector3d::Zero();
+      p[along] = a + (b - a) * i / rings;
+      p[u] = r * std::cos(phi);
+      p[v] = r * std::sin(phi);
+      m.vertices_mm.push_back(p);
+    }
+  }
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const int p0 = i * segments + j, p1 = i * segments + (j + 1) % segments;
+      const int q0 = p0 + segments, q1 = p1 + segments;
+      // (p0, p1, q1) winds about +along x ... ; its normal points outward, so flip for inward.
+      if (inward) {
+        m.triangles.push_back({p0, q1, p1});
+        m.triangles.push_back({p0, q0, q1});
+      } else {
+        m.triangles.push_back({p0, p1, q1});
+        m.triangles.push_back({p0, q1, q0});
+      }
+    }
+  return m;
+}
+
+}  // namespace cisim::test
