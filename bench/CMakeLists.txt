@@ -4,6 +4,7 @@ add_executable(cisim_bench
   kernels/bench_block_tridiagonal_inverse.cpp
   engine/bench_static_solve.cpp
   engine/bench_coulomb_pgs.cpp
+  engine/bench_contact_step.cpp
   engine/bench_surface_index.cpp
 )
 target_include_directories(cisim_bench PRIVATE ${PROJECT_SOURCE_DIR})
