@@ -284,3 +284,40 @@ TEST_CASE("A rod on a plane, loaded at an angle, sticks for tan(alpha) < mu and 
     }
   }
 }
+
+TEST_CASE("Far from every wall, collision points are not queried again; mu = 0 has no friction",
+          "[contact]") {
+  // The plane is 3 mm below a cantilever whose tip sinks 0.1 mm: after the first query every
+  // point is provably farther than radius + margin, and its queries are skipped and counted.
+  const cisim::BeamModel model = rod({0, 0, 3.25}, 20);
+  const SurfaceIndex wall(plane_mesh(-5, 30, -5, 5, 0.0));
+  cisim::LoadSpec load;
+  load.tip_force_N = {0, 0, -0.1 * 3.0 * model.elements.bending_stiffness_N_mm2[0] / 8000.0};
+  load.steps = 5;
+  const ContactStaticResult far = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, ContactSpec{}, wall);
+  REQUIRE(far.converged);
+  long long made = 0, skipped = 0;
+  for (const auto& s : far.steps) {
+    made += s.queries_made;
+    skipped += s.queries_skipped;
+    CHECK(s.contacts == 0);
+  }
+  INFO(made << " queries made, " << skipped << " skipped, " << far.collision_points << " points");
+  // Each point is queried once (its first look finds the wall beyond radius + margin + skin).
+  CHECK(made == far.collision_points);
+  CHECK(skipped > 4 * made);
+
+  // The rod on the plane again with mu = 0: contacts press, no friction force anywhere.
+  const cisim::BeamModel lying = rod({0, 0, 0.25});
+  cisim::LoadSpec lean;
+  lean.tip_force_N = {1e-3, 0, -2e-3};
+  lean.steps = 2;
+  const ContactStaticResult frictionless =
+      cisim::solve_contact_static(lying, lean, cisim::SolverSpec{}, ContactSpec{}, wall);
+  REQUIRE(frictionless.converged);
+  const auto& last = frictionless.steps.back();
+  CHECK(last.contacts >= 1);
+  CHECK(last.wall_friction_force_N == 0.0);
+  CHECK(last.wall_force_N.x() == 0.0);
+  CHECK(last.stick == 0);
+}
