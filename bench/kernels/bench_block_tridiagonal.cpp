@@ -1,28 +1,15 @@
 // Block-tridiagonal (6x6 blocks) factorisation and solve against block rows.
 #include "kernels/block_tridiagonal.hpp"
 
+#include "tests/support/block_tridiagonal_fixtures.hpp"
+
 #include <benchmark/benchmark.h>
 
 #include <random>
 
 namespace {
 
-cisim::kernels::BlockTridiagonal diagonally_dominant(int n) {
-  std::mt19937_64 rng(42);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  cisim::kernels::BlockTridiagonal a;
-  a.resize_and_zero(n);
-  auto fill = [&](cisim::kernels::Block6& b) {
-    for (int i = 0; i < 36; ++i) b.data()[i] = u(rng);
-  };
-  for (auto& b : a.diagonal) {
-    fill(b);
-    b += 20.0 * cisim::kernels::Block6::Identity();
-  }
-  for (auto& b : a.lower) fill(b);
-  for (auto& b : a.upper) fill(b);
-  return a;
-}
+using cisim::test::diagonally_dominant;
 
 void BM_Factorize(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));

@@ -2,6 +2,8 @@
 // operator of k/2 contacts needs), against the naive 3k full solves, one per translational column.
 #include "kernels/block_tridiagonal_inverse.hpp"
 
+#include "tests/support/block_tridiagonal_fixtures.hpp"
+
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -10,23 +12,7 @@
 
 namespace {
 
-/// A random, non-symmetric, block-diagonally dominant matrix of n block rows.
-cisim::kernels::BlockTridiagonal diagonally_dominant(int n) {
-  std::mt19937_64 rng(42);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  cisim::kernels::BlockTridiagonal a;
-  a.resize_and_zero(n);
-  auto fill = [&](cisim::kernels::Block6& b) {
-    for (int i = 0; i < 36; ++i) b.data()[i] = u(rng);
-  };
-  for (auto& b : a.diagonal) {
-    fill(b);
-    b += 20.0 * cisim::kernels::Block6::Identity();
-  }
-  for (auto& b : a.lower) fill(b);
-  for (auto& b : a.upper) fill(b);
-  return a;
-}
+using cisim::test::diagonally_dominant;
 
 /// k selected rows (k even, k <= n) as k/2 contacts on segments (s, s+1) spread evenly along the beam.
 std::vector<int> contact_rows(int n, int k) {

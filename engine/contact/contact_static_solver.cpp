@@ -421,7 +421,6 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
 
   ContactStaticResult result;
   result.collision_points = cw.points.count();
-  const Eigen::Vector3d base0 = model.rest_state.position_mm[0];
   const double nominal_increment = 1.0 / load.steps;
   double increment = nominal_increment;
   double load_factor = 0.0;
@@ -472,7 +471,6 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     cuts = 0;
     increment = std::min(nominal_increment, 2.0 * increment);
   }
-  (void)base0;
   result.converged = result.failure_reason.empty();
   result.final_state = ws.state();
   for (std::size_t i = 0; i < cw.contacts.size(); ++i) {

@@ -1,6 +1,8 @@
 // Block-tridiagonal factor and solve against a dense LU of the same matrix.
 #include "kernels/block_tridiagonal.hpp"
 
+#include "tests/support/block_tridiagonal_fixtures.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <Eigen/Dense>
@@ -12,6 +14,8 @@ using cisim::kernels::BlockTridiagonal;
 using cisim::kernels::BlockTridiagonalFactor;
 
 namespace {
+
+using cisim::test::dense;
 /// A random, non-symmetric, block-diagonally dominant matrix of n block rows.
 BlockTridiagonal random_matrix(int n, unsigned seed) {
   std::mt19937_64 rng(seed);
@@ -31,18 +35,6 @@ BlockTridiagonal random_matrix(int n, unsigned seed) {
   return a;
 }
 
-Eigen::MatrixXd dense(const BlockTridiagonal& a) {
-  const int n = a.block_rows();
-  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(6 * n, 6 * n);
-  for (int i = 0; i < n; ++i) {
-    m.block<6, 6>(6 * i, 6 * i) = a.diagonal[i];
-    if (i + 1 < n) {
-      m.block<6, 6>(6 * (i + 1), 6 * i) = a.lower[i];
-      m.block<6, 6>(6 * i, 6 * (i + 1)) = a.upper[i];
-    }
-  }
-  return m;
-}
 }  // namespace
 
 TEST_CASE("Block-tridiagonal solve matches a dense LU solve", "[kernels][tridiagonal]") {

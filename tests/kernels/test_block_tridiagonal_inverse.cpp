@@ -1,6 +1,8 @@
 // Selected translational blocks of a block-tridiagonal inverse against a dense Eigen inverse.
 #include "kernels/block_tridiagonal_inverse.hpp"
 
+#include "tests/support/block_tridiagonal_fixtures.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <Eigen/Dense>
@@ -17,6 +19,8 @@ using cisim::kernels::BlockTridiagonalFactor;
 using cisim::kernels::InverseBlocksWorkspace;
 
 namespace {
+
+using cisim::test::dense;
 
 constexpr double kRelativeTolerance = 1e-10;
 
@@ -74,19 +78,6 @@ Eigen::Matrix3d random_rotation(std::mt19937_64& rng) {
   return q.normalized().toRotationMatrix();
 }
 
-/// The assembled dense matrix.
-Eigen::MatrixXd dense(const BlockTridiagonal& a) {
-  const int n = a.block_rows();
-  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(6 * n, 6 * n);
-  for (int i = 0; i < n; ++i) {
-    m.block<6, 6>(6 * i, 6 * i) = a.diagonal[i];
-    if (i + 1 < n) {
-      m.block<6, 6>(6 * (i + 1), 6 * i) = a.lower[i];
-      m.block<6, 6>(6 * i, 6 * (i + 1)) = a.upper[i];
-    }
-  }
-  return m;
-}
 
 /// The kernel's blocks, 9 k^2 values.
 std::vector<double> kernel_blocks(const BlockTridiagonal& a, const std::vector<int>& rows) {
