@@ -2,6 +2,7 @@
 // cantilever stopped by a plane) and the Signorini, Coulomb and balance invariants at every step.
 #include "engine/contact/contact_static_solver.hpp"
 #include "engine/geometry/mesh_io.hpp"
+#include "tests/support/capstan_scene.hpp"
 #include "tests/support/shared_data.hpp"
 #include "tests/support/test_meshes.hpp"
 
@@ -126,38 +127,17 @@ TEST_CASE("A rod pushed along a straight tube against a lateral load needs mu ti
 
 namespace {
 
-/// Pull at the clamp over the tip load for a rod (d = 0.1 mm) wrapped a quarter turn round a post
-/// (radius 5 mm), pulled back 1 mm while a dead load T0 (along -x) pulls its tip onward; returns
-/// the ratio and the tip's final angle about the post. T0 stretches the rod by `stretch`; the
-/// bending stiffness relative to the tension, EI / (R^2 T0), falls as 1 / stretch (0.4 % at 0.6 %).
+/// Pull at the clamp over the tip load in the capstan scene, and the tip's final angle about
+/// the post.
 std::pair<double, double> capstan_ratio(double stretch, double mu) {
-  const double post_radius = 5.0, d = 0.1;
-  const double youngs_MPa = 100.0;
-  const double tip_load_N = stretch * youngs_MPa * std::numbers::pi * d * d / 4.0;
-  const double rho = post_radius + 0.5 * d;  // the centreline's radius
-  const double theta = 0.5 * std::numbers::pi;
-  const SurfaceIndex wall(cylinder_mesh(post_radius, -2, 2, 720, 4, false, 2));
-  cisim::ImplantSpec implant;
-  implant.elements = 80;
-  implant.sections.push_back({rho * theta, d, d, youngs_MPa, 0.3, 1100.0, Eigen::Vector3d(0, 0, 1.0 / rho)});
-  cisim::BaseSpec base;
-  base.position_mm = {rho, 0, 0};
-  base.axis = {0, 1, 0};
-  base.normal = {-1, 0, 0};
-  const cisim::BeamModel model = cisim::build_beam_model(implant, base);
-  cisim::LoadSpec load;
-  load.tip_force_N = {-tip_load_N, 0, 0};
-  load.base_displacement_mm = {0, -1.0, 0};
-  load.steps = 10;
-  ContactSpec contact;
-  contact.friction = mu;
-  const ContactStaticResult r = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, contact, wall);
+  const cisim::test::CapstanScene c = cisim::test::capstan_scene(stretch, mu);
+  const ContactStaticResult r = cisim::solve_contact_static(c.model, c.load, cisim::SolverSpec{}, c.contact, c.wall);
   INFO("stretch " << stretch << ": " << r.failure_reason);
   REQUIRE(r.converged);
   check_invariants(r);
   CHECK(r.steps.back().stick == 0);
   const Eigen::Vector3d tip = r.steps.back().tip_position_mm;
-  return {-r.steps.back().base_reaction_force_N.y() / tip_load_N, std::atan2(tip.y(), tip.x())};
+  return {-r.steps.back().base_reaction_force_N.y() / c.tip_load_N, std::atan2(tip.y(), tip.x())};
 }
 
 }  // namespace
