@@ -74,6 +74,23 @@ void log_scene(const cisim::BeamScene& scene, const cisim::BeamModel& model) {
                scene.load.tip_moment_N_mm.z(), scene.load.steps);
 }
 
+/// Writes a solve's file with `write`; the exit code of a run that could not be written (4) or
+/// did not converge (3, the file records why), else 0.
+template <class Write>
+int write_result(const std::string& out, bool converged, const std::string& failure_reason, Write&& write) {
+  try {
+    write();
+  } catch (const std::exception& e) {
+    spdlog::error("writing {}: {}", out, e.what());
+    return kExitOutputError;
+  }
+  if (!converged) {
+    spdlog::error("not converged: {} (recorded in {})", failure_reason, out);
+    return kExitNotConverged;
+  }
+  return 0;
+}
+
 /// `cisim run` without [contact]: the free beam under its tip loads.
 int run_static(const cisim::BeamScene& scene, const cisim::BeamModel& model, const std::string& out) {
   const cisim::StaticResult result = cisim::solve_static(model, scene.load, scene.solver);
@@ -83,16 +100,10 @@ int run_static(const cisim::BeamScene& scene, const cisim::BeamModel& model, con
                  s.newton_iterations, s.final_residual,
                  s.cuts_before > 0 ? fmt::format(" (after {} step cuts)", s.cuts_before) : "");
   }
-  try {
+  const int code = write_result(out, result.converged, result.failure_reason, [&] {
     cisim::write_static_result(out, scene, result, cisim::to_toml(scene), build_info());
-  } catch (const std::exception& e) {
-    spdlog::error("writing {}: {}", out, e.what());
-    return kExitOutputError;
-  }
-  if (!result.converged) {
-    spdlog::error("not converged: {} (recorded in {})", result.failure_reason, out);
-    return kExitNotConverged;
-  }
+  });
+  if (code != 0) return code;
   const auto& f = result.base_reaction_force_N;
   const auto& m = result.base_reaction_moment_N_mm;
   spdlog::info("converged in {:.2f} ms; base reaction [{:.5g}, {:.5g}, {:.5g}] N, [{:.5g}, {:.5g}, {:.5g}] N*mm",
@@ -160,16 +171,10 @@ int run_contact(const cisim::BeamScene& scene, const cisim::BeamModel& model, co
   const cisim::ContactStaticResult result =
       cisim::solve_contact_static(model, scene.load, scene.solver, scene.contact, *wall);
   for (const auto& s : result.steps) log_contact_step(s, scene.base);
-  try {
+  const int code = write_result(out, result.converged, result.failure_reason, [&] {
     cisim::write_contact_result(out, scene, result, cisim::to_toml(scene), build_info());
-  } catch (const std::exception& e) {
-    spdlog::error("writing {}: {}", out, e.what());
-    return kExitOutputError;
-  }
-  if (!result.converged) {
-    spdlog::error("not converged: {} (recorded in {})", result.failure_reason, out);
-    return kExitNotConverged;
-  }
+  });
+  if (code != 0) return code;
   log_contact_summary(result);
   spdlog::info("wrote {}", out);
   return 0;
