@@ -81,6 +81,14 @@ void apply_increment(BeamWorkspace& ws, const std::vector<double>& d, double sca
   }
 }
 
+void translate_all_nodes(BeamWorkspace& ws, const Eigen::Vector3d& move_mm) {
+  for (std::size_t i = 0; i < ws.x.size(); ++i) {
+    ws.x[i] += move_mm.x();
+    ws.y[i] += move_mm.y();
+    ws.z[i] += move_mm.z();
+  }
+}
+
 /// Largest rotation increment of any node, rad.
 double largest_rotation(const std::vector<double>& d) {
   double worst = 0.0;

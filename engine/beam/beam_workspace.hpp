@@ -89,6 +89,9 @@ void assemble_tangent(BeamWorkspace& ws);
 double relative_residual(const BeamWorkspace& ws, double length_mm, double force_scale_N);
 /// x += scale dx, q <- exp([scale dtheta]) q on the free nodes.
 void apply_increment(BeamWorkspace& ws, const std::vector<double>& d, double scale);
+/// Moves every node, the clamped base included, by `move_mm`: a push of the clamp, with the
+/// rigid motion of the whole beam as Newton's starting guess.
+void translate_all_nodes(BeamWorkspace& ws, const Eigen::Vector3d& move_mm);
 /// Largest rotation increment of any node, rad.
 double largest_rotation(const std::vector<double>& d);
 /// Size of an update: the largest node move over the implant length, or the largest turn in rad.

@@ -95,6 +95,7 @@ StaticResult solve_static(const BeamModel& model, const LoadSpec& load, const So
     double target = load_factor + increment;
     if (target > 1.0 - 1e-12) target = 1.0;  // no sliver of a step from rounding of 1/steps
     ws.save();
+    translate_all_nodes(ws, (target - load_factor) * load.base_displacement_mm);  // the clamp's push
     const std::size_t history_start = result.residual_history.size();
     const NewtonOutcome o = newton(model, ws, tip_load, target, solver, force_scale, result.residual_history);
     if (!o.converged) {

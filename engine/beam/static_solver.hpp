@@ -1,6 +1,7 @@
 #pragma once
 /// @file static_solver.hpp
-/// @brief Static equilibrium of the clamped beam under dead tip loads: Newton with load
+/// @brief Static equilibrium of the clamped beam under dead tip loads and a prescribed move of the
+/// clamp: Newton with load
 /// stepping, halving a load increment whenever Newton fails to converge.
 
 #include "engine/beam/beam_model.hpp"

@@ -434,12 +434,7 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     saved_forces = cw.force_by_point;
     const long long made0 = cw.cache.queries_made, skipped0 = cw.cache.queries_skipped;
     // Predictor: the clamp moves to its new place, and the whole implant moves with it.
-    const Eigen::Vector3d base_move = (target - load_factor) * load.base_displacement_mm;
-    for (int i = 0; i <= n; ++i) {
-      ws.x[i] += base_move.x();
-      ws.y[i] += base_move.y();
-      ws.z[i] += base_move.z();
-    }
+    translate_all_nodes(ws, (target - load_factor) * load.base_displacement_mm);
     const NewtonOutcome o = newton_with_contact(ctx, ws, cw, target, result.residual_history);
     if (!o.converged) {
       ws.restore();

@@ -119,3 +119,21 @@ TEST_CASE("Fewer elements than sections is refused", "[beam][model]") {
   implant.sections.push_back(implant.sections[0]);
   CHECK_THROWS_AS(cisim::build_beam_model(implant, cisim::BaseSpec{}), std::invalid_argument);
 }
+
+TEST_CASE("A moved clamp carries the beam with it and the loads with it stay in balance", "[beam][solver]") {
+  // A cantilever under a tip force whose clamp moves 3 mm: the same shape, shifted by the move.
+  const cisim::BeamModel model = cisim::build_beam_model(slender_implant(16), cisim::BaseSpec{});
+  cisim::LoadSpec load;
+  load.tip_force_N = {0, 2.0 * bending_stiffness(model) / (100.0 * 100.0), 0};
+  load.steps = 4;
+  const auto still = cisim::solve_static(model, load, cisim::SolverSpec{});
+  load.base_displacement_mm = {1.0, -2.0, 2.0};
+  const auto moved = cisim::solve_static(model, load, cisim::SolverSpec{});
+  REQUIRE(still.converged);
+  REQUIRE(moved.converged);
+  for (int i = 0; i < still.final_state.node_count(); ++i) {
+    CHECK((moved.final_state.position_mm[i] - still.final_state.position_mm[i] - load.base_displacement_mm).norm() <
+          1e-9 * 100.0);
+  }
+  CHECK((moved.base_reaction_force_N - still.base_reaction_force_N).norm() < 1e-9 * load.tip_force_N.norm());
+}
