@@ -1,8 +1,7 @@
 #pragma once
 /// @file static_solver.hpp
 /// @brief Static equilibrium of the clamped beam under dead tip loads and a prescribed move of the
-/// clamp: Newton with load
-/// stepping, halving a load increment whenever Newton fails to converge.
+/// clamp: Newton with load stepping, halving a load increment whenever Newton fails to converge.
 
 #include "engine/beam/beam_model.hpp"
 #include "engine/scene/scene.hpp"
