@@ -5,6 +5,7 @@ add_library(cisim_engine
   beam/beam_workspace.cpp
   beam/static_solver.cpp
   contact/collision_points.cpp
+  contact/contact_memory.cpp
   contact/contact_static_solver.cpp
   contact/coulomb_pgs.cpp
   geometry/cochlea.cpp

@@ -86,6 +86,7 @@ void detect_contacts(const CollisionPoints& points, std::span<const Eigen::Vecto
     tangent_basis(c.normal, c.tangent1, c.tangent2);
     c.gap_mm = hit.signed_distance_mm - r;
     c.feature = hit.feature;
+    c.feature_index = hit.feature_index;
     contacts.push_back(c);
   }
 }

@@ -38,6 +38,7 @@ struct Contact {
   Eigen::Vector3d tangent2 = Eigen::Vector3d::Zero();
   double gap_mm = 0.0;        ///< signed distance to the wall minus the radius: < 0 penetrates
   SurfaceFeature feature = SurfaceFeature::none;
+  int feature_index = -1;     ///< the feature's id in the SurfaceIndex (face: triangle)
 };
 
 /// Per-run memory of the last query of each point, and counts of what was queried and skipped.

@@ -4,6 +4,7 @@
 #include "engine/contact/contact_static_solver.hpp"
 
 #include "engine/beam/beam_workspace.hpp"
+#include "engine/contact/contact_memory.hpp"
 #include "engine/contact/coulomb_pgs.hpp"
 #include "kernels/block_tridiagonal_inverse.hpp"
 
@@ -19,10 +20,6 @@
 namespace cisim {
 namespace {
 
-/// A gap more negative than this (mm) is a penetration that blocks convergence: far below any
-/// anatomical length, far above the rounding of positions of a few mm.
-constexpr double kPenetrationTolerance_mm = 1e-7;
-
 /// Preallocated contact data of one run; sized once for every collision point in contact.
 struct ContactWorkspace {
   CollisionPoints points;
@@ -30,7 +27,9 @@ struct ContactWorkspace {
   std::vector<Eigen::Vector3d> positions_mm;
   std::vector<Eigen::Vector3d> step_start_mm;  ///< positions at the last accepted step
   std::vector<Contact> contacts;
-  std::vector<double> force_by_point;          ///< 3 per point (n, t1, t2): the warm start
+  std::vector<Contact> detected;               ///< this iterate's query results
+  ContactMemory memory;                        ///< planes met, and the warm start
+  ContactMemory saved_memory;                  ///< at the last accepted step
   std::vector<int> rows;                       ///< selected block rows (free node - 1)
   std::vector<int> node_to_selected;           ///< node -> index in rows, -1 if none
   std::vector<double> inverse_blocks;          ///< 9 k^2
@@ -40,27 +39,34 @@ struct ContactWorkspace {
   contact::PgsWorkspace pgs;
   std::vector<double> free_increment, contact_increment;
 
-  ContactWorkspace(const BeamModel& model, const ContactSpec& spec) {
-    points = sample_collision_points(model, spec.point_spacing);
-    const int m = points.count();
+  ContactWorkspace(const BeamModel& model, const ContactSpec& spec)
+      : points(sample_collision_points(model, spec.point_spacing)), memory(points.count()), saved_memory(points.count()) {
+    const int m = points.count();  // typical most contacts; a crease adds more (ensure_capacity)
     const int nodes = model.elements.count() + 1;
-    cache.reset(m);
-    positions_mm.resize(m);
-    step_start_mm.resize(m);
-    contacts.reserve(m);
-    force_by_point.assign(3 * m, 0.0);
+    cache.reset(points.count());
+    positions_mm.resize(points.count());
+    step_start_mm.resize(points.count());
+    contacts.reserve(kPlanesPerPoint * m);
+    detected.reserve(m);
     rows.reserve(nodes);
     node_to_selected.assign(nodes, -1);
     inverse_blocks.resize(9 * static_cast<std::size_t>(nodes) * nodes);
     inverse_ws.reserve(nodes);
+    ensure_capacity(m);
+    free_increment.resize(6 * model.elements.count());
+    contact_increment.resize(6 * model.elements.count());
+  }
+
+  /// Sizes the contact solve's arrays for m contacts. They grow (rarely: only when creases give
+  /// points more than one plane) and never shrink, so a run allocates a few times at most.
+  void ensure_capacity(int m) {
+    if (static_cast<int>(status.size()) >= m) return;
     delassus.resize(9 * static_cast<std::size_t>(m) * m);
     free_displacement.resize(3 * m);
     friction.resize(m);
     force.resize(3 * m);
     status.resize(m);
     pgs.reserve(m, 3);
-    free_increment.resize(6 * model.elements.count());
-    contact_increment.resize(6 * model.elements.count());
   }
 };
 
@@ -159,21 +165,6 @@ void add_contact_forces(const ContactWorkspace& cw, int rows_per_contact, double
   }
 }
 
-/// Copies the warm-start forces of the current contacts from the per-point memory.
-void gather_warm_start(ContactWorkspace& cw, int rows_per_contact) {
-  for (std::size_t i = 0; i < cw.contacts.size(); ++i)
-    for (int r = 0; r < rows_per_contact; ++r)
-      cw.force[i * rows_per_contact + r] = cw.force_by_point[3 * cw.contacts[i].point + r];
-}
-
-/// Stores the contacts' forces per point (zero for points no longer in contact).
-void scatter_forces(ContactWorkspace& cw, int rows_per_contact) {
-  std::fill(cw.force_by_point.begin(), cw.force_by_point.end(), 0.0);
-  for (std::size_t i = 0; i < cw.contacts.size(); ++i)
-    for (int r = 0; r < rows_per_contact; ++r)
-      cw.force_by_point[3 * cw.contacts[i].point + r] = cw.force[i * rows_per_contact + r];
-}
-
 /// State of the current iterate: the contact-inclusive residual and the worst penetration.
 struct IterateCheck {
   double residual = 0.0;
@@ -209,8 +200,10 @@ IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   assemble_residual(ws, ctx.tip_load, load_factor);                           // r without contact
   collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.positions_mm);
   detect_contacts(cw.points, cw.positions_mm, ctx.wall, ctx.spec.margin_mm, ctx.skin_mm, cw.cache,
-                  cw.contacts);                                               // proximity queries
-  gather_warm_start(cw, ctx.rows_per_contact);
+                  cw.detected);                                               // proximity queries
+  cw.memory.merge(cw.detected, cw.positions_mm, ctx.spec.margin_mm, cw.contacts);  // + planes met this step
+  cw.ensure_capacity(static_cast<int>(cw.contacts.size()));
+  cw.memory.gather(cw.force, ctx.rows_per_contact);                           // warm start
   IterateCheck check;
   for (const Contact& c : cw.contacts) check.max_penetration_mm = std::max(check.max_penetration_mm, -c.gap_mm);
   // The residual with the contact forces: r - H^T lambda, in ws.residual's scaling.
@@ -280,13 +273,11 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
       out.reason = "the contact solve produced a non-finite force";
       return false;
     }
-    scatter_forces(cw, k);
+    cw.memory.scatter(cw.force, k);
     std::fill(cw.contact_increment.begin(), cw.contact_increment.end(), 0.0);
     add_contact_forces(cw, k, +1.0, cw.contact_increment);
     kernels::solve_in_place(ws.factor, cw.contact_increment.data());          // K^-1 H^T lambda
     for (std::size_t i = 0; i < ws.increment.size(); ++i) ws.increment[i] = cw.contact_increment[i];
-  } else {
-    std::fill(cw.force_by_point.begin(), cw.force_by_point.end(), 0.0);
   }
   for (std::size_t i = 0; i < ws.increment.size(); ++i) ws.increment[i] += cw.free_increment[i];
   const double turn = largest_rotation(ws.increment);
@@ -311,7 +302,7 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
     // its tolerance. A contact that appeared at this iterate has had no solve yet (force 0 and a
     // possibly negative gap), which the penetration test catches.
     const bool balanced = check.residual <= ctx.solver.residual_tolerance;
-    if ((it > 0 || cw.contacts.empty()) && balanced && check.max_penetration_mm <= kPenetrationTolerance_mm &&
+    if ((it > 0 || cw.contacts.empty()) && balanced && check.max_penetration_mm <= ctx.spec.penetration_tolerance_mm &&
         out.contact_converged) {
       out.converged = true;
       return out;
@@ -426,19 +417,19 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
   double load_factor = 0.0;
   int cuts = 0;
   collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.step_start_mm);
-  std::vector<double> saved_forces = cw.force_by_point;
   while (load_factor < 1.0) {
     double target = load_factor + increment;
     if (target > 1.0 - 1e-12) target = 1.0;
     ws.save();
-    saved_forces = cw.force_by_point;
+    cw.memory.copy_to(cw.saved_memory);
+    cw.memory.start_step();
     const long long made0 = cw.cache.queries_made, skipped0 = cw.cache.queries_skipped;
     // Predictor: the clamp moves to its new place, and the whole implant moves with it.
     translate_all_nodes(ws, (target - load_factor) * load.base_displacement_mm);
     const NewtonOutcome o = newton_with_contact(ctx, ws, cw, target, result.residual_history);
     if (!o.converged) {
       ws.restore();
-      cw.force_by_point = saved_forces;
+      cw.saved_memory.copy_to(cw.memory);
       cw.cache.reset(cw.points.count());
       if (++cuts > solver.max_step_cuts) {
         result.failure_reason = fmt::format(

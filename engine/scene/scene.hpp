@@ -67,6 +67,7 @@ struct ContactSpec {
   double point_spacing = 1.0;        ///< collision points at most this many local radii apart, > 0
   double tolerance = 1e-8;           ///< complementarity residual of the contact solve (relative)
   int max_iterations = 1000;         ///< Gauss-Seidel sweeps per contact solve
+  double penetration_tolerance_mm = 1e-7;  ///< Newton has converged only when no point penetrates more
   std::string mode = "coupled";      ///< "coupled": contact and Newton iterate to convergence;
                                      ///< "single_linearisation": one of each per load step
 };

@@ -359,6 +359,8 @@ const std::vector<KeySpec>& contact_specs() {
        below(1)},
       {"max_iterations", Kind::Integer, Dimension::None, Presence::Default,
        std::int64_t{d.max_iterations}, at_least(1), int_cap},
+      {"penetration_tolerance", Kind::Number, Dimension::Length, Presence::Default,
+       d.penetration_tolerance_mm, above(0)},
       // One of contact_modes: read_contact checks.
       {"mode", Kind::Text, Dimension::None, Presence::Default, d.mode},
   };
@@ -965,6 +967,7 @@ ContactSpec read_contact(const toml::table& table, const Source& src) {
   c.point_spacing = f.number("point_spacing");
   c.tolerance = f.number("tolerance");
   c.max_iterations = f.integer("max_iterations");
+  c.penetration_tolerance_mm = f.number("penetration_tolerance");
   c.mode = f.text("mode");
   if (std::find(contact_modes.begin(), contact_modes.end(), c.mode) == contact_modes.end()) {
     const Field& mode = f.at("mode");
@@ -1180,6 +1183,7 @@ std::string to_toml(const BeamScene& scene) {
     out += fmt::format("point_spacing = {}\n", toml_float(c.point_spacing));
     out += fmt::format("tolerance = {}\n", toml_float(c.tolerance));
     out += fmt::format("max_iterations = {}\n", c.max_iterations);
+    out += fmt::format("penetration_tolerance_mm = {}\n", toml_float(c.penetration_tolerance_mm));
     out += fmt::format("mode = {}\n", toml_string(c.mode));
   }
   return out;

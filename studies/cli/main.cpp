@@ -265,11 +265,12 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   std::string scene_path, out_path;
-  bool quiet = false;
+  bool quiet = false, verbose = false;
   auto* run = app.add_subcommand("run", "Solve a scene and write the results as HDF5 (no scene: the built-in example)");
   run->add_option("scene", scene_path, "scene file (TOML)");
   run->add_option("-o,--output", out_path, "output HDF5 file (default: the scene's name with .h5)");
   run->add_flag("-q,--quiet", quiet, "print only warnings and errors");
+  run->add_flag("-v,--verbose", verbose, "also print every Newton and contact iteration (debug)");
 
   std::string geometry_scene, geometry_out;
   auto* geometry = app.add_subcommand("geometry", "Build the scene's cochlea and export its walls and membrane (no scene: the built-in cochlea)");
@@ -282,6 +283,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("%^[%l]%$ %v");
   if (quiet) spdlog::set_level(spdlog::level::warn);
+  if (verbose) spdlog::set_level(spdlog::level::debug);
   if (*example) {
     std::cout << cisim::default_scene_toml();
     return 0;

@@ -248,7 +248,10 @@ TEST_CASE("A rod on a plane, loaded at an angle, sticks for tan(alpha) < mu and 
     const double friction_N = -last.wall_force_N.x();
     INFO("friction " << friction_N << " N, tip moved " << tip_move_mm << " mm, " << last.stick << " stick, "
          << last.slip << " slip");
-    CHECK(last.wall_normal_force_N == Approx(force_N * std::cos(alpha)).epsilon(1e-9));
+    // Newton stops at a relative residual of 1e-8 on the nodal forces, so the wall's share of the
+    // load is known to the global balance bound, not better.
+    const double balance_bound = std::sqrt(static_cast<double>(r.final_state.node_count())) * 1e-8;
+    CHECK(last.wall_normal_force_N == Approx(force_N * std::cos(alpha)).epsilon(balance_bound));
     if (tan_alpha < mu) {
       // Two collision points may share the load, and how they share it is not unique: one of
       // them may sit on its cone. Together they stay inside: friction below mu N.

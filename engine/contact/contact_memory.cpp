@@ -1,0 +1,118 @@
+/// @file contact_memory.cpp
+/// @brief Contact planes kept per collision point across Newton iterations and load steps.
+
+#include "engine/contact/contact_memory.hpp"
+
+#include <algorithm>
+
+namespace cisim {
+namespace {
+
+/// Same wall feature: the same facet, edge or vertex.
+bool same_feature(const Contact& a, const Contact& b) {
+  return a.feature == b.feature && a.feature_index == b.feature_index;
+}
+
+/// Moves a remembered contact's linearisation to the point's new position: the gap to the same
+/// plane, the wall point slid along it.
+void relinearise(Contact& c, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d move = p - c.centre_mm;
+  const double normal_move = c.normal.dot(move);
+  c.gap_mm += normal_move;
+  c.wall_point_mm += move - normal_move * c.normal;
+  c.centre_mm = p;
+}
+
+/// Planes this close in direction (cosine) are one plane: a flat wall cut into several facets.
+constexpr double kSamePlaneCosine = 0.9999;
+/// Rounding slack on gaps (mm) when a remembered plane is compared with the wall.
+constexpr double kGapSlack_mm = 1e-9;
+
+/// The slot a new plane takes when a point's slots are full: one not met in this step, else the
+/// one with the largest gap.
+int slot_to_replace(const PointPlane* planes, int count) {
+  int best = 0;
+  for (int j = 0; j < count; ++j) {
+    if (!planes[j].in_step) return j;
+    if (planes[j].contact.gap_mm > planes[best].contact.gap_mm) best = j;
+  }
+  return best;
+}
+
+}  // namespace
+
+ContactMemory::ContactMemory(int points)
+    : planes_(static_cast<std::size_t>(points) * kPlanesPerPoint), plane_count_(points, 0) {
+  contact_plane_.reserve(planes_.size());
+}
+
+void ContactMemory::start_step() {
+  for (PointPlane& p : planes_) p.in_step = false;
+}
+
+void ContactMemory::merge(std::span<const Contact> detected, std::span<const Eigen::Vector3d> positions_mm,
+                          double margin_mm, std::vector<Contact>& contacts) {
+  contacts.clear();
+  contact_plane_.clear();
+  std::size_t next = 0;
+  const int points = static_cast<int>(plane_count_.size());
+  for (int k = 0; k < points; ++k) {
+    PointPlane* planes = planes_.data() + static_cast<std::size_t>(k) * kPlanesPerPoint;
+    int& count = plane_count_[k];
+    int matched = -1;
+    if (next < detected.size() && detected[next].point == k) {
+      const Contact& d = detected[next++];
+      for (int j = 0; j < count && matched < 0; ++j)
+        if (same_feature(planes[j].contact, d)) matched = j;
+      if (matched < 0) {  // a plane the point has not met: a free slot, or the least useful one
+        matched = count < kPlanesPerPoint ? count++ : slot_to_replace(planes, count);
+        planes[matched] = PointPlane{};
+      }
+      planes[matched].contact = d;
+      planes[matched].in_step = true;
+    }
+    // A remembered plane is kept only where it is no tighter than the wall: its gap at least the
+    // point's true gap (known when detected now; otherwise at least the margin, or it would have
+    // been detected). Inside a convex lumen every facet's plane passes that test (the lumen is
+    // the intersection of their half-spaces), so creases keep both planes; outside a convex wall
+    // (a post) a passed facet's plane cuts into free space, fails it, and is dropped.
+    const double true_gap_bound_mm = matched >= 0 ? planes[matched].contact.gap_mm : margin_mm;
+    const std::size_t first = contacts.size();
+    auto emit = [&](int j) {
+      contacts.push_back(planes[j].contact);
+      contact_plane_.push_back(k * kPlanesPerPoint + j);
+    };
+    if (matched >= 0) emit(matched);
+    for (int j = 0; j < count; ++j) {
+      PointPlane& plane = planes[j];
+      if (!plane.in_step || j == matched) continue;
+      relinearise(plane.contact, positions_mm[k]);
+      bool keep = plane.contact.gap_mm >= true_gap_bound_mm - kGapSlack_mm;
+      for (std::size_t i = first; keep && i < contacts.size(); ++i)
+        keep = contacts[i].normal.dot(plane.contact.normal) < kSamePlaneCosine;
+      if (!keep) {
+        plane = PointPlane{};
+        continue;
+      }
+      emit(j);
+    }
+  }
+}
+
+void ContactMemory::gather(std::span<double> force, int rows_per_contact) const {
+  for (std::size_t i = 0; i < contact_plane_.size(); ++i)
+    for (int r = 0; r < rows_per_contact; ++r) force[i * rows_per_contact + r] = planes_[contact_plane_[i]].force[r];
+}
+
+void ContactMemory::scatter(std::span<const double> force, int rows_per_contact) {
+  for (std::size_t i = 0; i < contact_plane_.size(); ++i)
+    for (int r = 0; r < rows_per_contact; ++r) planes_[contact_plane_[i]].force[r] = force[i * rows_per_contact + r];
+}
+
+void ContactMemory::copy_to(ContactMemory& other) const {
+  other.planes_ = planes_;
+  other.plane_count_ = plane_count_;
+  other.contact_plane_ = contact_plane_;
+}
+
+}  // namespace cisim
