@@ -174,6 +174,7 @@ struct IterateCheck {
 struct NewtonOutcome {
   bool converged = false;
   int iterations = 0;
+  int stabilised_iterations = 0;  ///< iterations whose tangent needed the walls' stiffness
   double residual = 0.0;
   int contact_iterations = 0;
   bool contact_converged = true;
@@ -213,6 +214,47 @@ IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   return check;
 }
 
+/// Adds eps n n^T at every contact to the tangent (distributed to the contact's two nodes).
+void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, kernels::BlockTridiagonal& k) {
+  for (const Contact& c : cw.contacts) {
+    const Eigen::Matrix3d nn = eps_N_mm * c.normal * c.normal.transpose();
+    const double wa = 1.0 - c.xi, wb = c.xi;
+    const int ra = c.element - 1, rb = c.element;  // block rows of the two nodes (-1: the clamp)
+    if (ra >= 0) k.diagonal[ra].topLeftCorner<3, 3>() += wa * wa * nn;
+    k.diagonal[rb].topLeftCorner<3, 3>() += wb * wb * nn;
+    if (ra >= 0) {
+      k.upper[ra].topLeftCorner<3, 3>() += wa * wb * nn;
+      k.lower[ra].topLeftCorner<3, 3>() += wa * wb * nn;
+    }
+  }
+}
+
+/// Makes an indefinite tangent definite with a normal stiffness at the contacts.
+///
+/// The beam's tangent knows nothing of the walls: an implant pushed against them carries an
+/// axial force above the buckling load of the same implant with no walls (a 25 mm cantilever
+/// buckles at a few mN), so K loses definiteness although the walls hold the mode, and
+/// W = H K^-1 H^T with it. Adding eps n n^T at the contacts is the standard remedy, and it costs
+/// nothing in accuracy: for a contact that stays closed the constrained step is unchanged (H dq
+/// is prescribed, so the added energy is a constant), the force the solve returns is the wall's
+/// force plus eps times the contact's normal motion in the step, which vanishes as Newton
+/// converges, and convergence is judged on the true residual r - H^T lambda. eps grows tenfold
+/// from the implant's force scale over its length until K is definite.
+bool stabilise_tangent(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, NewtonOutcome& out) {
+  double added = 0.0;
+  for (double eps = ctx.force_scale_N / ctx.model.length_mm; eps < 1e9 * ctx.force_scale_N; eps *= 10.0) {
+    add_contact_stiffness(cw, eps - added, ws.stiffness);
+    added = eps;
+    if (kernels::factorize(ws.stiffness, ws.factor) &&
+        kernels::schur_complements_positive_definite(ws.stiffness, ws.factor)) {
+      ++out.stabilised_iterations;
+      return true;
+    }
+  }
+  out.reason = "the tangent stays indefinite with the walls' stiffness added: the implant buckles where no wall holds it";
+  return false;
+}
+
 /// Solves the contact problem of the current linearisation and applies the Newton update.
 bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, NewtonOutcome& out) {
   constexpr double max_rotation_step_rad = 1.0;
@@ -222,6 +264,9 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
     out.reason = "singular tangent";
     return false;
   }
+  if (!cw.contacts.empty() && !kernels::schur_complements_positive_definite(ws.stiffness, ws.factor) &&
+      !stabilise_tangent(ctx, ws, cw, out))                                   // walls hold a buckling mode
+    return false;
   for (std::size_t i = 0; i < ws.residual.size(); ++i) cw.free_increment[i] = -ws.residual[i];
   kernels::solve_in_place(ws.factor, cw.free_increment.data());               // free update
   const int m = static_cast<int>(cw.contacts.size());
@@ -444,6 +489,7 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     ContactStepRecord rec;
     rec.load_factor = load_factor;
     rec.newton_iterations = o.iterations;
+    rec.stabilised_iterations = o.stabilised_iterations;
     rec.final_residual = o.residual;
     rec.cuts_before = cuts;
     rec.contact_iterations = o.contact_iterations;

@@ -30,6 +30,7 @@ struct ContactStepRecord {
   Eigen::Vector3d base_position_mm = Eigen::Vector3d::Zero();
   Eigen::Vector3d tip_position_mm = Eigen::Vector3d::Zero();
   int newton_iterations = 0;
+  int stabilised_iterations = 0;          ///< of them, those whose tangent needed the walls' stiffness
   double final_residual = 0.0;            ///< relative out-of-balance force, contact included
   int cuts_before = 0;
   int contacts = 0;                       ///< contacts carrying a force

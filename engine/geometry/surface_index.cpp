@@ -75,6 +75,7 @@ struct SurfaceIndex::Impl {
   std::vector<int> edge_triangle_count;
   std::vector<int> edge_first_triangle;
   std::vector<int> vertex_first_triangle;
+  std::vector<char> vertex_on_boundary;            // in some boundary edge
   std::vector<Eigen::Vector3d> face_normals, edge_normals, vertex_normals;
   std::vector<double> soa[3][3];  // brute-force scan input: soa[vertex][coordinate][triangle]
   double vertex_float_error = 0.0;  // max |v - float(v)| over the vertices
@@ -166,6 +167,9 @@ void SurfaceIndex::Impl::build_topology() {
     i = j;
   }
   topology.edges = static_cast<int>(edges.size());
+  vertex_on_boundary.assign(mesh.vertex_count(), 0);
+  for (std::size_t e = 0; e < edges.size(); ++e)
+    if (edge_triangle_count[e] == 1) vertex_on_boundary[edges[e][0]] = vertex_on_boundary[edges[e][1]] = 1;
   vertex_first_triangle.assign(mesh.vertex_count(), -1);
   for (int t = n - 1; t >= 0; --t)
     for (int v : mesh.triangles[t]) vertex_first_triangle[v] = t;
@@ -340,6 +344,14 @@ int SurfaceIndex::edge_count() const { return static_cast<int>(impl_->edges.size
 std::array<int, 2> SurfaceIndex::edge(int e) const { return impl_->edges.at(e); }
 std::array<int, 3> SurfaceIndex::triangle_edges(int t) const { return impl_->triangle_edges.at(t); }
 int SurfaceIndex::edge_triangle_count(int e) const { return impl_->edge_triangle_count.at(e); }
+
+bool SurfaceIndex::on_boundary(SurfaceFeature feature, int index) const {
+  switch (feature) {
+    case SurfaceFeature::edge: return impl_->edge_triangle_count.at(index) == 1;
+    case SurfaceFeature::vertex: return impl_->vertex_on_boundary.at(index) != 0;
+    default: return false;
+  }
+}
 
 Eigen::Vector3d SurfaceIndex::feature_normal(SurfaceFeature feature, int index) const {
   switch (feature) {

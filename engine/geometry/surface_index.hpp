@@ -119,6 +119,8 @@ class SurfaceIndex {
   std::array<int, 3> triangle_edges(int t) const;
   /// Number of triangles that contain edge e.
   int edge_triangle_count(int e) const;
+  /// Whether a feature lies on the mesh's open boundary (a rim edge, or a vertex of one).
+  bool on_boundary(SurfaceFeature feature, int index) const;
   /// Unit pseudo-normal of a feature; zero where it is undefined (a zero-area face, or faces whose
   /// normals cancel), and hits on such a feature take the query's direction instead.
   Eigen::Vector3d feature_normal(SurfaceFeature feature, int index) const;
