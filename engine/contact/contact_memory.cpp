@@ -47,7 +47,10 @@ ContactMemory::ContactMemory(int points)
 }
 
 void ContactMemory::start_step() {
-  for (PointPlane& p : planes_) p.in_step = false;
+  // The planes that carried force at the end of the last step stay: the best first guess of the
+  // new step's active set (without them, a point in a crease starts the step against one plane,
+  // and the first update throws it through the other).
+  for (PointPlane& p : planes_) p.in_step = p.in_step && p.force[0] > 0.0;
 }
 
 void ContactMemory::merge(std::span<const Contact> detected, std::span<const Eigen::Vector3d> positions_mm,

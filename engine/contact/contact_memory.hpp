@@ -15,7 +15,7 @@
 /// Newton cannot cycle between sets. A remembered plane is dropped as soon as it is tighter than
 /// the wall (past a convex edge it would cut into free space), and when it repeats a plane the
 /// point already has (a flat wall cut into facets). The next load step starts afresh, keeping
-/// the forces as the warm start.
+/// the planes that carry force and the forces as the warm start.
 
 #include "engine/contact/collision_points.hpp"
 
@@ -39,7 +39,8 @@ class ContactMemory {
  public:
   explicit ContactMemory(int points);
 
-  /// Forgets which planes the current load step has met (the forces stay, as the warm start).
+  /// Starts a load step: keeps the planes that carry force (the first guess of the active set)
+  /// and forgets the others' membership (their forces stay, as the warm start).
   void start_step();
   /// The iterate's contact set from this iterate's detections (at most one per point, in point
   /// order) and the planes met earlier in the step, relinearised at `positions_mm`. Fills

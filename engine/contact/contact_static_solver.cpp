@@ -229,31 +229,17 @@ void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, kernels:
   }
 }
 
-/// Makes an indefinite tangent definite with a normal stiffness at the contacts.
+/// Why the walls' stiffness (used in contact_newton_update when W has a non-positive diagonal).
 ///
 /// The beam's tangent knows nothing of the walls: an implant pushed against them carries an
 /// axial force above the buckling load of the same implant with no walls (a 25 mm cantilever
 /// buckles at a few mN), so K loses definiteness although the walls hold the mode, and
 /// W = H K^-1 H^T with it. Adding eps n n^T at the contacts is the standard remedy, and it costs
 /// nothing in accuracy: for a contact that stays closed the constrained step is unchanged (H dq
-/// is prescribed, so the added energy is a constant), the force the solve returns is the wall's
+/// is prescribed, so the added energy is a constant); the force the solve returns is the wall's
 /// force plus eps times the contact's normal motion in the step, which vanishes as Newton
-/// converges, and convergence is judged on the true residual r - H^T lambda. eps grows tenfold
-/// from the implant's force scale over its length until K is definite.
-bool stabilise_tangent(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, NewtonOutcome& out) {
-  double added = 0.0;
-  for (double eps = ctx.force_scale_N / ctx.model.length_mm; eps < 1e9 * ctx.force_scale_N; eps *= 10.0) {
-    add_contact_stiffness(cw, eps - added, ws.stiffness);
-    added = eps;
-    if (kernels::factorize(ws.stiffness, ws.factor) &&
-        kernels::schur_complements_positive_definite(ws.stiffness, ws.factor)) {
-      ++out.stabilised_iterations;
-      return true;
-    }
-  }
-  out.reason = "the tangent stays indefinite with the walls' stiffness added: the implant buckles where no wall holds it";
-  return false;
-}
+/// converges; and convergence is judged on the true residual r - H^T lambda. eps grows tenfold
+/// from the implant's force scale over its length until W's diagonal is positive.
 
 /// Solves the contact problem of the current linearisation and applies the Newton update.
 bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, NewtonOutcome& out) {
@@ -264,17 +250,38 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
     out.reason = "singular tangent";
     return false;
   }
-  if (!cw.contacts.empty() && !kernels::schur_complements_positive_definite(ws.stiffness, ws.factor) &&
-      !stabilise_tangent(ctx, ws, cw, out))                                   // walls hold a buckling mode
-    return false;
-  for (std::size_t i = 0; i < ws.residual.size(); ++i) cw.free_increment[i] = -ws.residual[i];
-  kernels::solve_in_place(ws.factor, cw.free_increment.data());               // free update
   const int m = static_cast<int>(cw.contacts.size());
   const int k = ctx.rows_per_contact;
-  std::fill(ws.increment.begin(), ws.increment.end(), 0.0);
-  if (m > 0) {
+  // The free update and W from this factor. Where W has a non-positive diagonal the tangent has
+  // lost definiteness that the walls supply: their stiffness is added and both made again.
+  for (double added = 0.0;;) {
+    for (std::size_t i = 0; i < ws.residual.size(); ++i) cw.free_increment[i] = -ws.residual[i];
+    kernels::solve_in_place(ws.factor, cw.free_increment.data());             // free update
+    if (m == 0) break;
     select_rows(cw);
     assemble_delassus(cw, ws.factor, k);                                      // W = H K^-1 H^T
+    int soft = -1;
+    for (int i = 0; i < m && soft < 0; ++i)
+      if (!(cw.delassus[static_cast<std::size_t>(i * k) * (m * k) + i * k] > 0.0)) soft = i;
+    if (soft < 0) break;
+    const double eps = added == 0.0 ? ctx.force_scale_N / ctx.model.length_mm : 10.0 * added;
+    if (eps > 1e9 * ctx.force_scale_N) {
+      const Contact& c = cw.contacts[soft];
+      out.reason = fmt::format(
+          "contact at element {} (xi {:.3f}) has no normal compliance even with the walls' stiffness added "
+          "(normal [{:.3f}, {:.3f}, {:.3f}])", c.element, c.xi, c.normal.x(), c.normal.y(), c.normal.z());
+      return false;
+    }
+    if (added == 0.0) ++out.stabilised_iterations;
+    add_contact_stiffness(cw, eps - added, ws.stiffness);                     // walls hold the mode
+    added = eps;
+    if (!kernels::factorize(ws.stiffness, ws.factor)) {
+      out.reason = "singular tangent with the walls' stiffness added";
+      return false;
+    }
+  }
+  std::fill(ws.increment.begin(), ws.increment.end(), 0.0);
+  if (m > 0) {
     for (int i = 0; i < m; ++i) {
       const Contact& c = cw.contacts[i];
       const Eigen::Vector3d du = point_increment(c, cw.free_increment);
@@ -285,16 +292,6 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
         cw.free_displacement[i * k + 2] = c.tangent2.dot(slip);
       }
       cw.friction[i] = ctx.spec.friction;
-    }
-    for (int i = 0; i < m; ++i) {
-      const double w_nn = cw.delassus[static_cast<std::size_t>(i * k) * (m * k) + i * k];
-      if (!(w_nn > 0.0)) {
-        const Contact& c = cw.contacts[i];
-        out.reason = fmt::format(
-            "contact at element {} (xi {:.3f}) has no normal compliance (W_nn = {:.3e} mm/N, normal [{:.3f}, {:.3f}, {:.3f}])",
-            c.element, c.xi, w_nn, c.normal.x(), c.normal.y(), c.normal.z());
-        return false;
-      }
     }
     const contact::ContactProblem problem{
         m, k, std::span<const double>(cw.delassus.data(), static_cast<std::size_t>(m) * k * m * k),

@@ -1,11 +1,13 @@
 #pragma once
 /// @file test_meshes.hpp
-/// @brief Walls with known geometry for contact tests: a plane and a faceted cylinder.
+/// @brief Walls with known geometry for contact tests: a plane, a faceted cylinder and a V-groove.
 
 #include "engine/geometry/triangle_mesh.hpp"
 
+#include <array>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 namespace cisim::test {
 
@@ -56,6 +58,37 @@ inline TriangleMesh cylinder_mesh(double r, double a, double b, int segments, in
         m.triangles.push_back({p0, q1, q0});
       }
     }
+  return m;
+}
+
+/// A V-groove along x from x0 to x1: two flat walls of width w meeting at the line y = z = 0,
+/// each tilted half_angle_rad from the horizontal, normals pointing into the groove
+/// ((0, -sin, cos) on the +y wall, (0, sin, cos) on the -y wall).
+inline TriangleMesh v_groove_mesh(double x0, double x1, double w, double half_angle_rad, int divisions = 8) {
+  TriangleMesh m;
+  m.name = "v-groove";
+  const double c = std::cos(half_angle_rad), s = std::sin(half_angle_rad);
+  for (int side : {+1, -1}) {
+    const int first = m.vertex_count();
+    for (int i = 0; i <= divisions; ++i) {
+      const double x = x0 + (x1 - x0) * i / divisions;
+      m.vertices_mm.emplace_back(x, 0.0, 0.0);
+      m.vertices_mm.emplace_back(x, side * w * c, w * s);
+    }
+    const Eigen::Vector3d want(0.0, -side * s, c);
+    for (int i = 0; i < divisions; ++i) {
+      const int a = first + 2 * i, b = a + 1, d = a + 2, e = a + 3;
+      std::array<int, 3> t1{a, d, e}, t2{a, e, b};
+      const Eigen::Vector3d n =
+          (m.vertices_mm[t1[1]] - m.vertices_mm[t1[0]]).cross(m.vertices_mm[t1[2]] - m.vertices_mm[t1[0]]);
+      if (n.dot(want) < 0.0) {
+        std::swap(t1[1], t1[2]);
+        std::swap(t2[1], t2[2]);
+      }
+      m.triangles.push_back(t1);
+      m.triangles.push_back(t2);
+    }
+  }
   return m;
 }
 

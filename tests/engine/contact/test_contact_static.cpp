@@ -71,6 +71,63 @@ TEST_CASE("A rod lying on a plane carries a tip load entirely by contact", "[con
   CHECK(std::abs(last.tip_position_mm.z() - radius) < 1e-7);
 }
 
+TEST_CASE("A rod pressed into a V-groove: each wall takes F / (2 cos beta)", "[contact][validation]") {
+  // The rod lies in the crease of two walls tilted beta from the horizontal; its centreline is
+  // r from both. A downward tip load presses it in; by symmetry each wall takes half the vertical
+  // load along its normal. The crease is where a linearisation on the closest facet alone cycles
+  // (each update, made against one wall, drives the point through the other); the contact memory
+  // keeps both planes.
+  const double radius = 0.25, force_N = 2e-3;
+  for (double beta_deg : {15.0, 30.0, 45.0}) {
+    const double beta = beta_deg * std::numbers::pi / 180.0;
+    const SurfaceIndex wall(cisim::test::v_groove_mesh(-5, 30, 2.0, beta));
+    const cisim::BeamModel model = rod({0, 0, radius / std::cos(beta)});
+    cisim::LoadSpec load;
+    load.tip_force_N = {0, 0, -force_N};
+    load.steps = 4;
+    const ContactStaticResult r = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, ContactSpec{}, wall);
+    INFO("beta = " << beta_deg << " deg: " << r.failure_reason);
+    REQUIRE(r.converged);
+    check_invariants(r);
+    double plus_N = 0.0, minus_N = 0.0;  // normal force on the +y wall and on the -y wall
+    for (const auto& c : r.final_contacts) (c.normal.y() < 0.0 ? plus_N : minus_N) += c.normal_force_N;
+    const double expected_N = force_N / (2.0 * std::cos(beta));
+    const double balance_bound = std::sqrt(static_cast<double>(r.final_state.node_count())) * 1e-8;
+    INFO("+y wall " << plus_N << " N, -y wall " << minus_N << " N, expected " << expected_N << " N each");
+    CHECK(plus_N == Approx(expected_N).epsilon(balance_bound));
+    CHECK(minus_N == Approx(expected_N).epsilon(balance_bound));
+    CHECK(r.steps.back().base_reaction_force_N.norm() < balance_bound * force_N);
+  }
+}
+
+TEST_CASE("A rod compressed beyond its free buckling load is held by a tube", "[contact][stress]") {
+  // Axial compression of 4 times the clamped-free buckling load pi^2 EI / (4 L^2) buckles the rod
+  // against the tube. The tangent of the rod alone is then indefinite (the walls hold the mode),
+  // which the solver stabilises; the equilibrium it finds must balance: frictionless walls
+  // parallel to the axis take no axial force, so the clamp takes all of it.
+  const double radius = 0.25, tube_radius = 0.6, length_mm = 20.0;
+  const cisim::BeamModel model = rod({0, 0, 0}, 40, length_mm);
+  const double ei = model.elements.bending_stiffness_N_mm2[0];
+  const double critical_N = std::numbers::pi * std::numbers::pi * ei / (4.0 * length_mm * length_mm);
+  const SurfaceIndex wall(cylinder_mesh(tube_radius, -5, 30, 48, 70, true, 0));
+  cisim::LoadSpec load;
+  load.tip_force_N = {-4.0 * critical_N, 0.01 * critical_N, 0};  // a small lateral nudge picks the direction
+  load.steps = 20;
+  const ContactStaticResult r = cisim::solve_contact_static(model, load, cisim::SolverSpec{}, ContactSpec{}, wall);
+  INFO(r.failure_reason);
+  REQUIRE(r.converged);
+  check_invariants(r);
+  int stabilised = 0;
+  for (const auto& s : r.steps) stabilised += s.stabilised_iterations;
+  const auto& last = r.steps.back();
+  INFO("critical load " << critical_N << " N; " << stabilised << " stabilised iterations; "
+       << last.contacts << " contacts; tip " << last.tip_position_mm.transpose());
+  CHECK(stabilised > 0);
+  CHECK(last.contacts >= 1);
+  CHECK(last.base_reaction_force_N.x() == Approx(4.0 * critical_N).epsilon(1e-6));
+  CHECK(last.tip_position_mm.x() < length_mm);  // it buckled: the tip came back
+}
+
 TEST_CASE("A cantilever stopped by a plane below its tip shares the load with the clamp", "[contact][validation]") {
   // Linear theory: the free tip would sink P L^3 / 3EI; with a stop at depth delta the plane
   // carries P - 3 EI delta / L^3. Here delta is 1 % of L, so geometric effects are ~1e-4.
