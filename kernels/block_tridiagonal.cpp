@@ -1,7 +1,5 @@
 #include "kernels/block_tridiagonal.hpp"
 
-#include <Eigen/Cholesky>
-
 #include <cmath>
 
 namespace cisim::kernels {
@@ -45,17 +43,6 @@ bool factorize(const BlockTridiagonal& a, BlockTridiagonalFactor& f) {
     }
   }
   f.ok = true;
-  return true;
-}
-
-bool schur_complements_positive_definite(const BlockTridiagonal& a, const BlockTridiagonalFactor& f) {
-  if (!f.ok) return false;
-  for (int i = 0; i < f.block_rows; ++i) {
-    Block6 schur = a.diagonal[i];
-    if (i > 0) schur.noalias() -= a.lower[i - 1] * f.upper_solved[i - 1];
-    const Block6 symmetric = 0.5 * (schur + schur.transpose());
-    if (Eigen::LLT<Block6>(symmetric).info() != Eigen::Success) return false;
-  }
   return true;
 }
 

@@ -41,10 +41,6 @@ struct BlockTridiagonalFactor {
 
 /// Factorises A; returns false (and factor.ok = false) if a pivot block is singular.
 bool factorize(const BlockTridiagonal& a, BlockTridiagonalFactor& factor);
-/// Whether the factorised A is positive definite (up to its asymmetry): every Schur complement's
-/// symmetric part has a Cholesky factor. By Sylvester's law of inertia on the block LDL^T this is
-/// the definiteness of A's symmetric part when the off-diagonal blocks are transposes.
-bool schur_complements_positive_definite(const BlockTridiagonal& a, const BlockTridiagonalFactor& factor);
 /// Solves A x = b in place (b holds 6 n values, block row i at 6 i).
 void solve_in_place(const BlockTridiagonalFactor& factor, double* b);
 /// y = A x (for residual checks and tests).

@@ -71,6 +71,10 @@ void detect_contacts(const CollisionPoints& points, std::span<const Eigen::Vecto
     const double r = points.radius_mm[k];
     const SurfaceHit hit = wall.closest_point(p, r + margin_mm + skin_mm);
     cache.queried_at_mm[k] = p;
+    // At an open rim (the round window, a hole of a segmented mesh) "behind the wall" means
+    // nothing: a point whose closest feature is the rim is beside the opening, and the implant's
+    // body only must not cross the rim itself. The distance is unsigned there, the normal from
+    // the rim to the point.
     const bool rim = hit.found && wall.on_boundary(hit.feature, hit.feature_index);
     const double distance_mm = rim ? hit.distance_mm : hit.signed_distance_mm;
     cache.clearance_mm[k] = hit.found ? distance_mm - r : margin_mm + skin_mm;
@@ -81,16 +85,8 @@ void detect_contacts(const CollisionPoints& points, std::span<const Eigen::Vecto
     c.xi = points.xi[k];
     c.centre_mm = p;
     c.wall_point_mm = hit.point_mm;
-    c.normal = hit.contact_normal;
-    c.gap_mm = hit.signed_distance_mm - r;
-    // At an open rim (the round window, a hole of a segmented mesh) "behind the wall" means
-    // nothing: a point whose closest feature is the rim is beside the opening, and the implant's
-    // body only must not cross the rim itself. The distance is unsigned there, the normal from
-    // the rim to the point.
-    if (wall.on_boundary(hit.feature, hit.feature_index) && hit.distance_mm > 0.0) {
-      c.normal = (p - hit.point_mm) / hit.distance_mm;
-      c.gap_mm = hit.distance_mm - r;
-    }
+    c.normal = rim && hit.distance_mm > 0.0 ? Eigen::Vector3d((p - hit.point_mm) / hit.distance_mm) : hit.contact_normal;
+    c.gap_mm = distance_mm - r;
     // A point on the wall itself where the feature's pseudo-normal is undefined (faces whose
     // normals cancel on a non-manifold edge) has no usable direction: no constraint this query.
     if (!(std::abs(c.normal.norm() - 1.0) < 1e-6)) continue;

@@ -115,7 +115,6 @@ void ContactMemory::scatter(std::span<const double> force, int rows_per_contact)
 void ContactMemory::copy_to(ContactMemory& other) const {
   other.planes_ = planes_;
   other.plane_count_ = plane_count_;
-  other.contact_plane_ = contact_plane_;
 }
 
 }  // namespace cisim

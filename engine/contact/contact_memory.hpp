@@ -52,7 +52,8 @@ class ContactMemory {
   /// Stores the solved forces of the current contacts.
   void scatter(std::span<const double> force, int rows_per_contact);
 
-  /// The whole memory, to restore after a failed load step (same sizes: no allocation).
+  /// The planes and their forces, to restore after a failed load step (same sizes: no
+  /// allocation); the next merge rebuilds the contact list.
   void copy_to(ContactMemory& other) const;
 
  private:

@@ -43,9 +43,9 @@ struct ContactWorkspace {
       : points(sample_collision_points(model, spec.point_spacing)), memory(points.count()), saved_memory(points.count()) {
     const int m = points.count();  // typical most contacts; a crease adds more (ensure_capacity)
     const int nodes = model.elements.count() + 1;
-    cache.reset(points.count());
-    positions_mm.resize(points.count());
-    step_start_mm.resize(points.count());
+    cache.reset(m);
+    positions_mm.resize(m);
+    step_start_mm.resize(m);
     contacts.reserve(kPlanesPerPoint * m);
     detected.reserve(m);
     rows.reserve(nodes);
@@ -214,7 +214,18 @@ IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   return check;
 }
 
-/// Adds eps n n^T at every contact to the tangent (distributed to the contact's two nodes).
+/// Adds eps n n^T at every contact to the tangent (distributed to the contact's two nodes);
+/// contact_newton_update does so when W has a non-positive diagonal.
+///
+/// The beam's tangent knows nothing of the walls: an implant pushed against them carries an
+/// axial force above the buckling load of the same implant with no walls (a 25 mm cantilever
+/// buckles at a few mN), so K loses definiteness although the walls hold the mode, and
+/// W = H K^-1 H^T with it. Adding eps n n^T at the contacts is the standard remedy, and it costs
+/// nothing in accuracy: for a contact that stays closed the constrained step is unchanged (H dq
+/// is prescribed, so the added energy is a constant); the force the solve returns is the wall's
+/// force plus eps times the contact's normal motion in the step, which vanishes as Newton
+/// converges; and convergence is judged on the true residual r - H^T lambda. eps grows tenfold
+/// from the implant's force scale over its length until W's diagonal is positive.
 void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, kernels::BlockTridiagonal& k) {
   for (const Contact& c : cw.contacts) {
     const Eigen::Matrix3d nn = eps_N_mm * c.normal * c.normal.transpose();
@@ -228,18 +239,6 @@ void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, kernels:
     }
   }
 }
-
-/// Why the walls' stiffness (used in contact_newton_update when W has a non-positive diagonal).
-///
-/// The beam's tangent knows nothing of the walls: an implant pushed against them carries an
-/// axial force above the buckling load of the same implant with no walls (a 25 mm cantilever
-/// buckles at a few mN), so K loses definiteness although the walls hold the mode, and
-/// W = H K^-1 H^T with it. Adding eps n n^T at the contacts is the standard remedy, and it costs
-/// nothing in accuracy: for a contact that stays closed the constrained step is unchanged (H dq
-/// is prescribed, so the added energy is a constant); the force the solve returns is the wall's
-/// force plus eps times the contact's normal motion in the step, which vanishes as Newton
-/// converges; and convergence is judged on the true residual r - H^T lambda. eps grows tenfold
-/// from the implant's force scale over its length until W's diagonal is positive.
 
 /// Solves the contact problem of the current linearisation and applies the Newton update.
 bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, NewtonOutcome& out) {

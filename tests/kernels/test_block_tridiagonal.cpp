@@ -73,25 +73,3 @@ TEST_CASE("Block-tridiagonal factorisation refuses NaN", "[kernels][tridiagonal]
   BlockTridiagonalFactor f;
   CHECK_FALSE(cisim::kernels::factorize(a, f));
 }
-
-TEST_CASE("Block-tridiagonal definiteness check agrees with the dense eigenvalues", "[kernels][tridiagonal]") {
-  // A symmetric tridiagonal (in blocks) matrix: a clamped chain's stiffness 2 I on the diagonal,
-  // -I beside it, is positive definite; shifting it down by more than its smallest eigenvalue
-  // makes it indefinite.
-  const int n = 12;
-  BlockTridiagonal a;
-  a.resize_and_zero(n);
-  for (auto& b : a.diagonal) b = 2.0 * Block6::Identity();
-  for (auto& b : a.lower) b = -Block6::Identity();
-  for (auto& b : a.upper) b = -Block6::Identity();
-  const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(dense(a)).eigenvalues().minCoeff();
-  REQUIRE(smallest > 0.0);
-  for (double shift : {0.5 * smallest, 1.5 * smallest}) {
-    BlockTridiagonal shifted = a;
-    for (auto& b : shifted.diagonal) b -= shift * Block6::Identity();
-    BlockTridiagonalFactor f;
-    REQUIRE(cisim::kernels::factorize(shifted, f));
-    INFO("shift " << shift << " against the smallest eigenvalue " << smallest);
-    CHECK(cisim::kernels::schur_complements_positive_definite(shifted, f) == (shift < smallest));
-  }
-}
