@@ -8,6 +8,7 @@ add_library(cisim_engine
   contact/contact_memory.cpp
   contact/contact_static_solver.cpp
   contact/coulomb_pgs.cpp
+  insertion/insertion.cpp
   geometry/cochlea.cpp
   geometry/mesh_io.cpp
   geometry/parametric_cochlea.cpp

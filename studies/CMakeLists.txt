@@ -2,6 +2,7 @@ add_library(cisim_io
   io/h5_file.cpp
   io/static_output.cpp
   io/contact_output.cpp
+  io/insertion_output.cpp
 )
 target_include_directories(cisim_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(cisim_io PUBLIC cisim_engine hdf5::hdf5 fmt::fmt)

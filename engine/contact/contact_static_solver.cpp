@@ -428,7 +428,8 @@ void record_diagnostics(const StepContext& ctx, BeamWorkspace& ws, const Contact
 }  // namespace
 
 ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec& load, const SolverSpec& solver,
-                                         const ContactSpec& contact_spec, const SurfaceIndex& wall) {
+                                         const ContactSpec& contact_spec, const SurfaceIndex& wall,
+                                         const StepObserver& observer) {
   const auto start = std::chrono::steady_clock::now();
   const int n = model.elements.count();
   BeamWorkspace ws(model.rest_state, n);
@@ -498,6 +499,10 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.step_start_mm);
     cuts = 0;
     increment = std::min(nominal_increment, 2.0 * increment);
+    if (observer && !observer(AcceptedStep{result.steps.back(), ws.x, ws.y, ws.z})) {
+      result.stopped = load_factor < 1.0;
+      break;
+    }
   }
   result.converged = result.failure_reason.empty();
   result.final_state = ws.state();

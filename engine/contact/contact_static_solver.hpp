@@ -19,6 +19,8 @@
 #include "engine/geometry/surface_index.hpp"
 #include "engine/scene/scene.hpp"
 
+#include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -64,7 +66,8 @@ struct ContactForce {
 
 /// Everything a contact solve produces.
 struct ContactStaticResult {
-  bool converged = false;
+  bool converged = false;      ///< every step solved (up to the observer's stop, if any)
+  bool stopped = false;        ///< the observer stopped the solve before the last step
   std::string failure_reason;  ///< empty when converged
   BeamState final_state;
   std::vector<ContactStepRecord> steps;
@@ -74,8 +77,18 @@ struct ContactStaticResult {
   double solve_time_ms = 0.0;
 };
 
+/// What an observer sees after each accepted load step: its record and the nodes' positions.
+struct AcceptedStep {
+  const ContactStepRecord& record;
+  std::span<const double> x_mm, y_mm, z_mm;  ///< node positions, base (0) to tip
+};
+
+/// Called after each accepted step; false stops the solve there (ContactStaticResult::stopped).
+using StepObserver = std::function<bool(const AcceptedStep&)>;
+
 /// Solves the scene's load steps against `wall`.
 ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec& load, const SolverSpec& solver,
-                                         const ContactSpec& contact, const SurfaceIndex& wall);
+                                         const ContactSpec& contact, const SurfaceIndex& wall,
+                                         const StepObserver& observer = {});
 
 }  // namespace cisim

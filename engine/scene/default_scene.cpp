@@ -47,6 +47,53 @@ max_step_cuts = 12                 # halvings of a load step before giving up
   return text;
 }
 
+const std::string& default_insertion_toml() {
+  static const std::string text = R"toml(# cisim scene: an insertion into the built-in cochlea.
+# Units are part of each key's name: _mm, _N, _mN, _MPa, _deg, _mm_s.
+title = "Built-in insertion: a straight 25 mm array into the built-in cochlea, theta = 0, mu = 0.25"
+
+[implant]
+elements = 50                      # beam elements over the whole length
+
+# Sections run from the base (held by the insertion tool) to the tip.
+[[implant.sections]]
+length_mm = 25.0                   # a typical lateral-wall array (parameters.md)
+diameter_start_mm = 0.8            # at the base
+diameter_end_mm = 0.5              # at the tip: a linear taper
+youngs_modulus_MPa = 250.0         # effective modulus of the array, Goury et al. 2016
+poisson_ratio = 0.45               # nearly incompressible silicone
+density_kg_m3 = 1100.0             # silicone rubber
+
+[solver]
+residual_tolerance = 1e-6          # out-of-balance force / force scale, per push increment
+max_iterations = 30                # Newton iterations per increment
+max_step_cuts = 12                 # halvings of an increment before the run is declared failed
+
+[cochlea]
+source = "parametric"              # the built-in human cochlea (parameters.md); A = 9 mm
+
+[contact]
+friction = 0.25                    # Dohr et al. 2021: 0.24 at 0.1 mm/s on an endosteum mimic
+margin_mm = 0.1                    # walls are searched within the local radius plus this
+tolerance = 1e-6                   # complementarity residual of each contact solve
+penetration_tolerance_mm = 1e-4    # 0.1 um: far below the mesh's facet error
+
+[insertion]
+angle_deg = 0.0                    # insertion axis along the entry tangent
+azimuth_deg = 0.0                  # 0: tilts in the basal turn's plane, from outside the spiral
+target_depth_mm = 20.0             # tool advance at which the insertion is complete
+step_mm = 0.25                     # push increment
+speed_mm_s = 1.0                   # surgeons push at 0.9-1.6 mm/s (parameters.md)
+force_limit_mN = 100.0             # blocked beyond: the top of in-vivo peak forces (45-102 mN)
+stall_window_mm = 1.0              # blocked if, over 1 mm of tool advance, ...
+stall_fraction = 0.1               # ... the tip advanced less than 10 % of it
+buckle_deflection_mm = 1.0         # buckled outside: the free part 1 mm off the insertion axis
+fold_angle_deg = 120.0             # fold-over: the tip turned back by more than 120 deg ...
+fold_length_mm = 2.0               # ... within its last 2 mm
+)toml";
+  return text;
+}
+
 double implant_length_mm(const ImplantSpec& implant) {
   return std::accumulate(implant.sections.begin(), implant.sections.end(), 0.0,
                          [](double sum, const SectionSpec& s) { return sum + s.length_mm; });

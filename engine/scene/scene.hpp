@@ -113,6 +113,24 @@ struct CochleaSpec {
   Eigen::Vector3d modiolar_axis = Eigen::Vector3d::UnitZ();        ///< normalised
 };
 
+/// The insertion: the tool pushes the implant's base along an axis through the cochlea's entry
+/// point, and the run stops as soon as its outcome is decided (engine/insertion/insertion.hpp).
+struct InsertionSpec {
+  double angle_deg = 0.0;            ///< between the insertion axis and the entry tangent, [0, 89]
+  double azimuth_deg = 0.0;          ///< about the entry tangent: 0 tilts away from the modiolus
+                                     ///< in the basal turn's plane, 90 toward the apex side
+  double target_depth_mm = 20.0;     ///< tool advance at which the insertion is complete
+  double step_mm = 0.25;             ///< push increment (each one an equilibrium)
+  double speed_mm_s = 1.0;           ///< tool speed: gives the increments their times
+  double start_gap_mm = 0.0;         ///< the tip starts this far before the entry point
+  double force_limit_N = 0.1;        ///< blocked once the insertion force exceeds this
+  double stall_window_mm = 1.0;      ///< blocked when, over this much tool advance, ...
+  double stall_fraction = 0.1;       ///< ... the tip advanced less than this fraction of it
+  double buckle_deflection_mm = 1.0; ///< buckled outside: the free part strays this far off the axis
+  double fold_angle_deg = 120.0;     ///< fold-over: the tip turns back by more than this ...
+  double fold_length_mm = 2.0;       ///< ... within this length of the centreline from the tip
+};
+
 /// A whole static beam scene.
 struct BeamScene {
   std::string title;        ///< free text, optional
@@ -125,6 +143,8 @@ struct BeamScene {
   CochleaSpec cochlea;       ///< its values (defaults when absent)
   bool has_contact = false;  ///< whether the scene has a [contact] table (needs a [cochlea])
   ContactSpec contact;       ///< its values (defaults when absent)
+  bool has_insertion = false;  ///< whether the scene has an [insertion] table (needs [contact])
+  InsertionSpec insertion;     ///< its values (defaults when absent)
 };
 
 /// A scene the parser refused: says the file, line, column and key.
@@ -151,6 +171,10 @@ BeamScene parse_scene_text(const std::string& text, const std::string& source_na
 std::string to_toml(const BeamScene& scene);
 /// The built-in example scene (a tapered implant bent by a tip load), as TOML text.
 const std::string& default_scene_toml();
+/// The built-in insertion (what `cisim run` does with no scene), as TOML text: a straight 25 mm
+/// array, 0.8 mm at the base to 0.5 mm at the tip, 250 MPa, into the built-in cochlea at
+/// theta = 0, mu = 0.25, 1 mm/s.
+const std::string& default_insertion_toml();
 
 /// Total implant length in mm.
 double implant_length_mm(const ImplantSpec& implant);

@@ -68,7 +68,7 @@ struct Source {
 // ---------------------------------------------------------------------------------------------
 
 /// The physical quantity a key holds; decides which unit suffixes it accepts.
-enum class Dimension { None, Length, Force, Moment, Modulus, Density, Curvature, Angle };
+enum class Dimension { None, Length, Force, Moment, Modulus, Density, Curvature, Angle, Speed };
 
 /// One accepted unit suffix: the key ends in "_<suffix>", and value * factor is in engine units.
 struct Unit {
@@ -92,7 +92,10 @@ std::span<const Unit> units_of(Dimension dim) {
   // Degrees, as the fields that hold angles say (CochleaSpec::*_deg).
   static constexpr std::array<Unit, 2> angle{
       {{"deg", 1.0, "deg"}, {"rad", 180.0 / std::numbers::pi, "rad"}}};
+  static constexpr std::array<Unit, 3> speed{
+      {{"mm_s", 1.0, "mm/s"}, {"um_s", 1e-3, "um/s"}, {"m_s", 1e3, "m/s"}}};
   switch (dim) {
+    case Dimension::Speed: return speed;
     case Dimension::Length: return length;
     case Dimension::Force: return force;
     case Dimension::Moment: return moment;
@@ -179,6 +182,7 @@ const std::vector<KeySpec>& root_specs() {
       {"solver", Kind::Table, Dimension::None, Presence::Optional},
       {"cochlea", Kind::Table, Dimension::None, Presence::Optional},
       {"contact", Kind::Table, Dimension::None, Presence::Optional},
+      {"insertion", Kind::Table, Dimension::None, Presence::Optional},
   };
   return specs;
 }
@@ -363,6 +367,31 @@ const std::vector<KeySpec>& contact_specs() {
        d.penetration_tolerance_mm, above(0)},
       // One of contact_modes: read_contact checks.
       {"mode", Kind::Text, Dimension::None, Presence::Default, d.mode},
+  };
+  return specs;
+}
+
+/// [insertion]
+const std::vector<KeySpec>& insertion_specs() {
+  static const InsertionSpec d;
+  static const std::vector<KeySpec> specs{
+      // 90 deg would push along the entrance wall: no axis through the entry point enters.
+      {"angle", Kind::Number, Dimension::Angle, Presence::Default, d.angle_deg, at_least(0), at_most(89)},
+      {"azimuth", Kind::Number, Dimension::Angle, Presence::Default, d.azimuth_deg, at_least(-360),
+       at_most(360)},
+      {"target_depth", Kind::Number, Dimension::Length, Presence::Default, d.target_depth_mm, above(0)},
+      {"step", Kind::Number, Dimension::Length, Presence::Default, d.step_mm, above(0)},
+      {"speed", Kind::Number, Dimension::Speed, Presence::Default, d.speed_mm_s, above(0)},
+      {"start_gap", Kind::Number, Dimension::Length, Presence::Default, d.start_gap_mm, at_least(0)},
+      {"force_limit", Kind::Number, Dimension::Force, Presence::Default, d.force_limit_N, above(0)},
+      {"stall_window", Kind::Number, Dimension::Length, Presence::Default, d.stall_window_mm, above(0)},
+      {"stall_fraction", Kind::Number, Dimension::None, Presence::Default, d.stall_fraction, at_least(0),
+       below(1)},
+      {"buckle_deflection", Kind::Number, Dimension::Length, Presence::Default, d.buckle_deflection_mm,
+       above(0)},
+      {"fold_angle", Kind::Number, Dimension::Angle, Presence::Default, d.fold_angle_deg, above(0),
+       at_most(180)},
+      {"fold_length", Kind::Number, Dimension::Length, Presence::Default, d.fold_length_mm, above(0)},
   };
   return specs;
 }
@@ -978,6 +1007,33 @@ ContactSpec read_contact(const toml::table& table, const Source& src) {
   return c;
 }
 
+/// Fills the insertion from [insertion]; the depth must leave the tool outside the entry.
+InsertionSpec read_insertion(const toml::table& table, const Source& src, double implant_length_mm) {
+  const Fields f = read_fields(table, insertion_specs(), "insertion", src);
+  InsertionSpec in;
+  in.angle_deg = f.number("angle");
+  in.azimuth_deg = f.number("azimuth");
+  in.target_depth_mm = f.number("target_depth");
+  in.step_mm = f.number("step");
+  in.speed_mm_s = f.number("speed");
+  in.start_gap_mm = f.number("start_gap");
+  in.force_limit_N = f.number("force_limit");
+  in.stall_window_mm = f.number("stall_window");
+  in.stall_fraction = f.number("stall_fraction");
+  in.buckle_deflection_mm = f.number("buckle_deflection");
+  in.fold_angle_deg = f.number("fold_angle");
+  in.fold_length_mm = f.number("fold_length");
+  // The tool holds the implant's base: it may push the tip in by at most the implant's length.
+  if (in.target_depth_mm > implant_length_mm + in.start_gap_mm) {
+    const Field& depth = f.at("target_depth");
+    fail(src, depth.at, depth.key,
+         fmt::format("{} mm would push the tool into the cochlea: the implant is {} mm long and starts {} mm "
+                     "before the entry",
+                     in.target_depth_mm, implant_length_mm, in.start_gap_mm));
+  }
+  return in;
+}
+
 /// An optional table, or an empty one (all defaults) positioned at its parent.
 const toml::table& table_or_empty(const toml::table* given) {
   static const toml::table empty;
@@ -1006,6 +1062,19 @@ BeamScene read_scene(const toml::table& root, const Source& src) {
     if (!scene.has_cochlea)
       fail(src, contact->source().begin, f.at("contact").key,
            "[contact] needs walls: add a [cochlea] table");
+  }
+  if (const toml::table* insertion = f.table("insertion")) {
+    scene.has_insertion = true;
+    scene.insertion = read_insertion(*insertion, src, implant_length_mm(scene.implant));
+    if (!scene.has_contact)
+      fail(src, insertion->source().begin, f.at("insertion").key,
+           "[insertion] pushes the implant into the cochlea: add [cochlea] and [contact] tables");
+    // The insertion places the tool and moves it: a [base] or [load] beside it would be ignored.
+    for (const char* placed : {"base", "load"}) {
+      if (const toml::table* t = f.table(placed))
+        fail(src, t->source().begin, f.at(placed).key,
+             fmt::format("[{}] is set by [insertion] (the tool's pose and push): remove it", placed));
+    }
   }
   return scene;
 }
@@ -1185,6 +1254,22 @@ std::string to_toml(const BeamScene& scene) {
     out += fmt::format("max_iterations = {}\n", c.max_iterations);
     out += fmt::format("penetration_tolerance_mm = {}\n", toml_float(c.penetration_tolerance_mm));
     out += fmt::format("mode = {}\n", toml_string(c.mode));
+  }
+  if (scene.has_insertion) {
+    const InsertionSpec& in = scene.insertion;
+    out += "\n[insertion]\n";
+    out += fmt::format("angle_deg = {}\n", toml_float(in.angle_deg));
+    out += fmt::format("azimuth_deg = {}\n", toml_float(in.azimuth_deg));
+    out += fmt::format("target_depth_mm = {}\n", toml_float(in.target_depth_mm));
+    out += fmt::format("step_mm = {}\n", toml_float(in.step_mm));
+    out += fmt::format("speed_mm_s = {}\n", toml_float(in.speed_mm_s));
+    out += fmt::format("start_gap_mm = {}\n", toml_float(in.start_gap_mm));
+    out += fmt::format("force_limit_N = {}\n", toml_float(in.force_limit_N));
+    out += fmt::format("stall_window_mm = {}\n", toml_float(in.stall_window_mm));
+    out += fmt::format("stall_fraction = {}\n", toml_float(in.stall_fraction));
+    out += fmt::format("buckle_deflection_mm = {}\n", toml_float(in.buckle_deflection_mm));
+    out += fmt::format("fold_angle_deg = {}\n", toml_float(in.fold_angle_deg));
+    out += fmt::format("fold_length_mm = {}\n", toml_float(in.fold_length_mm));
   }
   return out;
 }

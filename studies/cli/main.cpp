@@ -8,10 +8,12 @@
 #include "engine/geometry/cochlea.hpp"
 #include "engine/geometry/mesh_io.hpp"
 #include "engine/geometry/surface_index.hpp"
+#include "engine/insertion/insertion.hpp"
 #include "engine/scene/scene.hpp"
 #include "kernels/beam_element.hpp"
 #include "studies/io/contact_output.hpp"
 #include "studies/io/h5_file.hpp"
+#include "studies/io/insertion_output.hpp"
 #include "studies/io/static_output.hpp"
 
 #include <CLI/CLI.hpp>
@@ -44,10 +46,10 @@ std::string output_path(const std::string& given, const std::string& scene_path)
   return std::filesystem::path(scene_path).stem().string() + ".h5";
 }
 
-/// Reads the scene file (the built-in example when none is given); logs why on failure.
+/// Reads the scene file (the built-in insertion when none is given); logs why on failure.
 std::optional<cisim::BeamScene> load_scene(const std::string& scene_path) {
   try {
-    return scene_path.empty() ? cisim::parse_scene_text(cisim::default_scene_toml(), "<built-in>")
+    return scene_path.empty() ? cisim::parse_scene_text(cisim::default_insertion_toml(), "<built-in insertion>")
                               : cisim::parse_scene_file(scene_path);
   } catch (const cisim::SceneError& e) {
     spdlog::error("{}", e.what());
@@ -110,6 +112,31 @@ int run_static(const cisim::BeamScene& scene, const cisim::BeamModel& model, con
                result.solve_time_ms, f.x(), f.y(), f.z(), m.x(), m.y(), m.z());
   spdlog::info("wrote {}", out);
   return 0;
+}
+
+/// The scene's cochlea, generated or loaded; logs why on failure (bad parameters, an unreadable
+/// or unusable mesh).
+std::optional<cisim::CochleaModel> load_cochlea(const cisim::BeamScene& scene) {
+  try {
+    cisim::CochleaModel cochlea = cisim::build_cochlea(scene.cochlea);
+    spdlog::info("{}", cisim::describe_mesh(cochlea.wall));
+    return cochlea;
+  } catch (const cisim::CochleaError& e) {
+    spdlog::error("{}: {}", scene.source_name, e.what());
+  } catch (const cisim::MeshError& e) {
+    spdlog::error("{}", e.what());  // the message starts with the mesh file
+  }
+  return std::nullopt;
+}
+
+/// The cochlea's wall, indexed for closest-point queries; logs why on failure.
+std::optional<cisim::SurfaceIndex> index_wall(const cisim::BeamScene& scene, cisim::TriangleMesh wall) {
+  try {
+    return cisim::SurfaceIndex(std::move(wall));
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("{}: wall mesh: {}", scene.source_name, e.what());
+  }
+  return std::nullopt;
 }
 
 /// The walls the implant meets: the scene's cochlea wall, indexed for closest-point queries;
@@ -180,6 +207,45 @@ int run_contact(const cisim::BeamScene& scene, const cisim::BeamModel& model, co
   return 0;
 }
 
+/// `cisim run` with [insertion]: the tool pushes the implant in until the outcome is decided.
+int run_insertion(const cisim::BeamScene& scene, const std::string& out) {
+  std::optional<cisim::CochleaModel> cochlea = load_cochlea(scene);
+  if (!cochlea) return kExitBadInput;
+  const std::optional<cisim::SurfaceIndex> wall = index_wall(scene, cochlea->wall);
+  if (!wall) return kExitBadInput;
+  const auto& in = scene.insertion;
+  spdlog::info("insertion: angle {:.3g} deg, azimuth {:.3g} deg, to {:.3g} mm in {:.3g} mm steps at {:.3g} mm/s; "
+               "friction {:.3g}",
+               in.angle_deg, in.azimuth_deg, in.target_depth_mm, in.step_mm, in.speed_mm_s, scene.contact.friction);
+  const cisim::InsertionResult result = cisim::run_insertion(scene, *cochlea, *wall);
+  for (const auto& i : result.increments) {
+    spdlog::info("  depth {:7.3f} mm  t {:6.2f} s  insertion force {:8.3f} mN  wall {:8.3f} mN  {:3} contacts  "
+                 "angular depth {:6.1f} deg  tip [{:8.4f}, {:8.4f}, {:8.4f}] mm  {} Newton",
+                 i.depth_mm, i.time_s, to_mN(i.insertion_force_N), to_mN(i.wall_normal_force_N), i.contacts,
+                 i.angular_depth_deg, i.tip_position_mm.x(), i.tip_position_mm.y(), i.tip_position_mm.z(),
+                 i.newton_iterations);
+  }
+  try {
+    cisim::write_insertion_result(out, scene, result, cisim::to_toml(scene), build_info());
+  } catch (const std::exception& e) {
+    spdlog::error("writing {}: {}", out, e.what());
+    return kExitOutputError;
+  }
+  const std::string summary = fmt::format(
+      "{} at {:.3f} mm ({}); angular depth {:.1f} deg; peak insertion force {:.3f} mN, peak wall force {:.3f} mN; "
+      "{} increments in {:.1f} ms",
+      cisim::status_name(result.status), result.decided_at_depth_mm, result.reason, result.angular_depth_deg,
+      1e3 * result.peak_insertion_force_N, 1e3 * result.peak_wall_force_N, result.increments.size(),
+      result.solve.solve_time_ms);
+  if (result.status == cisim::InsertionStatus::failed) {
+    spdlog::error("{} (recorded in {})", summary, out);
+    return kExitNotConverged;
+  }
+  spdlog::info("{}", summary);
+  spdlog::info("wrote {}", out);
+  return 0;
+}
+
 /// `cisim run`: the static solve, against the walls when the scene has [contact].
 int run_scene(const std::string& scene_path, const std::string& out_given) {
   const std::optional<cisim::BeamScene> scene = load_scene(scene_path);
@@ -187,6 +253,10 @@ int run_scene(const std::string& scene_path, const std::string& out_given) {
   const std::string out = output_path(out_given, scene_path);
   const std::optional<cisim::BeamModel> model = load_model(*scene);
   if (!model) return kExitBadInput;
+  if (scene->has_insertion) {
+    spdlog::info("scene {}: {}", scene->source_name, scene->title.empty() ? "(untitled)" : scene->title);
+    return run_insertion(*scene, out);
+  }
   log_scene(*scene, *model);
   return scene->has_contact ? run_contact(*scene, *model, out) : run_static(*scene, *model, out);
 }
@@ -266,7 +336,7 @@ int main(int argc, char** argv) {
 
   std::string scene_path, out_path;
   bool quiet = false, verbose = false;
-  auto* run = app.add_subcommand("run", "Solve a scene and write the results as HDF5 (no scene: the built-in example)");
+  auto* run = app.add_subcommand("run", "Solve a scene and write the results as HDF5 (no scene: the built-in insertion)");
   run->add_option("scene", scene_path, "scene file (TOML)");
   run->add_option("-o,--output", out_path, "output HDF5 file (default: the scene's name with .h5)");
   run->add_flag("-q,--quiet", quiet, "print only warnings and errors");
@@ -278,14 +348,16 @@ int main(int argc, char** argv) {
   geometry->add_option("-o,--output", geometry_out, "mesh file: .stl, .obj or .ply (default: cochlea.obj, or <scene>_cochlea.obj)");
   geometry->add_flag("-q,--quiet", quiet, "print only warnings and errors");
 
-  auto* example = app.add_subcommand("example-scene", "Print the built-in example scene, to start a scene file from");
+  auto* example = app.add_subcommand("example-scene", "Print the built-in insertion scene, to start a scene file from");
+  bool static_example = false;
+  example->add_flag("--static", static_example, "print the static beam example (a tip load, no walls) instead");
 
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("%^[%l]%$ %v");
   if (quiet) spdlog::set_level(spdlog::level::warn);
   if (verbose) spdlog::set_level(spdlog::level::debug);
   if (*example) {
-    std::cout << cisim::default_scene_toml();
+    std::cout << (static_example ? cisim::default_scene_toml() : cisim::default_insertion_toml());
     return 0;
   }
   if (*geometry) return run_geometry(geometry_scene, geometry_out);

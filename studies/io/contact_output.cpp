@@ -158,11 +158,7 @@ double push_force_N(const ContactStepRecord& step, const BaseSpec& base) {
   return step.base_reaction_force_N.dot(base.axis);
 }
 
-void write_contact_result(const std::string& path, const BeamScene& scene, const ContactStaticResult& result,
-                          const std::string& resolved_scene_toml, const std::string& build_info) {
-  h5::Writer out = h5::Writer::create(path);
-  h5_layout::write_root_attributes(out, scene, h5_layout::status_text(result.converged, result.failure_reason),
-                                   resolved_scene_toml, build_info);
+void write_contact_groups(h5::Writer& out, const BeamScene& scene, const ContactStaticResult& result) {
   out.write_attribute("/", "collision_points", result.collision_points);
   h5_layout::write_centreline(out, result.final_state);
   write_load_history(out, scene, result.steps);
@@ -170,6 +166,14 @@ void write_contact_result(const std::string& path, const BeamScene& scene, const
   write_contact_forces(out, result.steps);
   write_final_contacts(out, result.final_contacts);
   write_solver(out, result);
+}
+
+void write_contact_result(const std::string& path, const BeamScene& scene, const ContactStaticResult& result,
+                          const std::string& resolved_scene_toml, const std::string& build_info) {
+  h5::Writer out = h5::Writer::create(path);
+  h5_layout::write_root_attributes(out, scene, h5_layout::status_text(result.converged, result.failure_reason),
+                                   resolved_scene_toml, build_info);
+  write_contact_groups(out, scene, result);
   out.commit();
 }
 

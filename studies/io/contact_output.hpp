@@ -15,6 +15,14 @@ namespace cisim {
 /// `base.axis`; positive while the tool drives the implant forward against a resistance.
 double push_force_N(const ContactStepRecord& step, const BaseSpec& base);
 
+namespace h5 {
+class Writer;
+}
+
+/// Writes /centreline, /load_history, /contact and /solver of `result` (and the root's
+/// `collision_points`) into an open file.
+void write_contact_groups(h5::Writer& out, const BeamScene& scene, const ContactStaticResult& result);
+
 /// Writes `result` of solving `scene` against its walls to `path` (replacing any existing file
 /// only once the whole file is written). Root attributes as write_static_result's, plus
 /// `collision_points`. Throws cisim::h5::Error.

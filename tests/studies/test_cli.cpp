@@ -31,12 +31,14 @@ int run_command(const std::string& args, const TempDir& dir, std::string* log_ou
 }
 }  // namespace
 
-TEST_CASE("cisim run with no scene solves the built-in example", "[cli]") {
+TEST_CASE("The static example (example-scene --static) bends the array under its tip load", "[cli]") {
   TempDir dir;
-  std::string log;
-  REQUIRE(run_command("run", dir, &log) == 0);
-  INFO(log);
-  const std::string out = dir.file("cisim_default.h5");
+  std::string scene;
+  REQUIRE(run_command("example-scene --static", dir, &scene) == 0);
+  const auto run = cisim::test::run_scene(dir, scene, "static.toml");
+  INFO(run.log);
+  REQUIRE(run.exit_code == 0);
+  const std::string out = run.output_path;
   REQUIRE(std::filesystem::exists(out));
   cisim::h5::Reader h5(out);
   CHECK(h5.read_string_attribute("/", "status") == "converged");

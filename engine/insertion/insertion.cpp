@@ -1,0 +1,205 @@
+/// @file insertion.cpp
+/// @brief The insertion: tool pose, push increments, outcome checks after each one.
+
+#include "engine/insertion/insertion.hpp"
+
+#include "engine/beam/beam_model.hpp"
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace cisim {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+/// The modiolar axis made orthogonal to the entry tangent (unit).
+Eigen::Vector3d modiolar_perpendicular(const CochleaModel& cochlea) {
+  const Eigen::Vector3d& t = cochlea.entry_tangent;
+  return (cochlea.modiolar_axis - cochlea.modiolar_axis.dot(t) * t).normalized();
+}
+
+/// Angle (rad) of `p` about the modiolar axis, in the plane normal to it, from the entry point.
+double polar_angle_rad(const CochleaModel& cochlea, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d& m = cochlea.modiolar_axis;
+  const Eigen::Vector3d r0 = cochlea.entry_point_mm - cochlea.modiolus_origin_mm;
+  Eigen::Vector3d e1 = r0 - r0.dot(m) * m;
+  e1.normalize();
+  // The spiral's sense: the entry tangent turns about +m or -m.
+  const double sense = e1.cross(cochlea.entry_tangent).dot(m) >= 0.0 ? 1.0 : -1.0;
+  const Eigen::Vector3d e2 = sense * m.cross(e1);
+  const Eigen::Vector3d r = p - cochlea.modiolus_origin_mm;
+  return std::atan2(r.dot(e2), r.dot(e1));
+}
+
+/// Node i's position.
+Eigen::Vector3d node(const AcceptedStep& s, std::size_t i) { return {s.x_mm[i], s.y_mm[i], s.z_mm[i]}; }
+
+/// Largest distance from the insertion axis of the nodes behind the entry plane.
+double outside_deflection_mm(const AcceptedStep& s, const CochleaModel& cochlea, const Eigen::Vector3d& axis) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < s.x_mm.size(); ++i) {
+    const Eigen::Vector3d d = node(s, i) - cochlea.entry_point_mm;
+    if (d.dot(cochlea.entry_tangent) >= 0.0) continue;  // inside the cochlea
+    worst = std::max(worst, (d - d.dot(axis) * axis).norm());
+  }
+  return worst;
+}
+
+/// Angle (deg) between the tip's last segment and the segment `length_mm` of centreline behind it.
+double tip_turn_deg(const AcceptedStep& s, double length_mm) {
+  const std::size_t n = s.x_mm.size();
+  if (n < 3) return 0.0;
+  const Eigen::Vector3d tip_dir = (node(s, n - 1) - node(s, n - 2)).normalized();
+  double along = 0.0;
+  std::size_t i = n - 2;
+  while (i > 0 && along < length_mm) {
+    along += (node(s, i + 1) - node(s, i)).norm();
+    --i;
+  }
+  const Eigen::Vector3d back_dir = (node(s, i + 1) - node(s, i)).normalized();
+  return std::acos(std::clamp(tip_dir.dot(back_dir), -1.0, 1.0)) / kDeg;
+}
+
+}  // namespace
+
+const char* status_name(InsertionStatus status) {
+  switch (status) {
+    case InsertionStatus::complete: return "complete";
+    case InsertionStatus::blocked: return "blocked";
+    case InsertionStatus::buckled_outside: return "buckled_outside";
+    case InsertionStatus::fold_over: return "fold_over";
+    case InsertionStatus::membrane_rupture: return "membrane_rupture";
+    case InsertionStatus::failed: return "failed";
+  }
+  return "failed";
+}
+
+InsertionPose insertion_pose(const CochleaModel& cochlea, const InsertionSpec& spec, double length_mm) {
+  const Eigen::Vector3d& t = cochlea.entry_tangent;
+  const Eigen::Vector3d m_perp = modiolar_perpendicular(cochlea);
+  const Eigen::Vector3d e_out = t.cross(m_perp);
+  const double theta = spec.angle_deg * kDeg, phi = spec.azimuth_deg * kDeg;
+  const Eigen::Vector3d side = std::cos(phi) * e_out + std::sin(phi) * m_perp;
+  InsertionPose pose;
+  pose.axis = (std::cos(theta) * t - std::sin(theta) * side).normalized();
+  pose.base_position_mm = cochlea.entry_point_mm - (length_mm + spec.start_gap_mm) * pose.axis;
+  // The roll: the modiolar axis, made orthogonal to the insertion axis (never parallel to it:
+  // theta <= 89 deg keeps a within 89 deg of t, which is orthogonal to m_perp).
+  pose.base_normal = (m_perp - m_perp.dot(pose.axis) * pose.axis).normalized();
+  return pose;
+}
+
+BeamScene insertion_scene(const BeamScene& scene, const InsertionPose& pose) {
+  BeamScene s = scene;
+  s.base.position_mm = pose.base_position_mm;
+  s.base.axis = pose.axis;
+  s.base.normal = pose.base_normal;
+  s.load = LoadSpec{};
+  s.load.base_displacement_mm = scene.insertion.target_depth_mm * pose.axis;
+  s.load.steps = std::max(1, static_cast<int>(std::ceil(scene.insertion.target_depth_mm / scene.insertion.step_mm - 1e-9)));
+  return s;
+}
+
+InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochlea, const SurfaceIndex& wall) {
+  const InsertionSpec& spec = scene.insertion;
+  InsertionResult result;
+  const double length_mm = implant_length_mm(scene.implant);
+  result.pose = insertion_pose(cochlea, spec, length_mm);
+  const BeamScene placed = insertion_scene(scene, result.pose);
+  const BeamModel model = build_beam_model(placed.implant, placed.base);
+
+  const Eigen::Vector3d tip_start = cochlea.entry_point_mm - spec.start_gap_mm * result.pose.axis;
+  double last_angle_rad = polar_angle_rad(cochlea, tip_start);
+  double swept_rad = 0.0;
+  bool decided = false;
+  auto decide = [&](InsertionStatus status, std::string reason, double depth) {
+    result.status = status;
+    result.reason = std::move(reason);
+    result.decided_at_depth_mm = depth;
+    decided = true;
+  };
+
+  const StepObserver observer = [&](const AcceptedStep& step) {
+    const ContactStepRecord& rec = step.record;
+    InsertionIncrement inc;
+    inc.depth_mm = rec.load_factor * spec.target_depth_mm;
+    inc.time_s = inc.depth_mm / spec.speed_mm_s;
+    inc.insertion_force_N = rec.base_reaction_force_N.dot(result.pose.axis);
+    inc.wall_normal_force_N = rec.wall_normal_force_N;
+    inc.wall_friction_force_N = rec.wall_friction_force_N;
+    inc.wall_force_N = rec.wall_force_N;
+    inc.contacts = rec.contacts;
+    inc.tip_position_mm = rec.tip_position_mm;
+    inc.tip_travel_mm = (rec.tip_position_mm - tip_start).norm();
+    const double angle = polar_angle_rad(cochlea, rec.tip_position_mm);
+    double turn = angle - last_angle_rad;  // unwrap: increments turn the tip by far less than pi
+    if (turn > std::numbers::pi) turn -= 2.0 * std::numbers::pi;
+    if (turn < -std::numbers::pi) turn += 2.0 * std::numbers::pi;
+    swept_rad += turn;
+    last_angle_rad = angle;
+    inc.angular_depth_deg = swept_rad / kDeg;
+    inc.outside_deflection_mm = outside_deflection_mm(step, cochlea, result.pose.axis);
+    inc.tip_turn_deg = tip_turn_deg(step, spec.fold_length_mm);
+    inc.newton_iterations = rec.newton_iterations;
+    inc.residual = rec.final_residual;
+    inc.force_balance = rec.force_balance;
+    inc.moment_balance = rec.moment_balance;
+    inc.max_penetration_mm = rec.max_penetration_mm;
+    inc.contact_iterations = rec.contact_iterations;
+    inc.queries_made = rec.queries_made;
+    inc.queries_skipped = rec.queries_skipped;
+    result.increments.push_back(inc);
+    result.peak_insertion_force_N = std::max(result.peak_insertion_force_N, inc.insertion_force_N);
+    result.peak_wall_force_N = std::max(result.peak_wall_force_N, inc.wall_normal_force_N);
+
+    // The outcome checks, in the order the header gives.
+    const double d = inc.depth_mm;
+    if (inc.tip_turn_deg > spec.fold_angle_deg) {
+      decide(InsertionStatus::fold_over,
+             fmt::format("the tip turned back by {:.1f} deg within its last {:.2f} mm (limit {:.1f} deg)",
+                         inc.tip_turn_deg, spec.fold_length_mm, spec.fold_angle_deg), d);
+    } else if (inc.outside_deflection_mm > spec.buckle_deflection_mm) {
+      decide(InsertionStatus::buckled_outside,
+             fmt::format("the implant outside the cochlea strayed {:.3f} mm off the insertion axis (limit {:.3f} mm)",
+                         inc.outside_deflection_mm, spec.buckle_deflection_mm), d);
+    } else if (inc.insertion_force_N > spec.force_limit_N) {
+      decide(InsertionStatus::blocked,
+             fmt::format("insertion force {:.3f} mN exceeds the limit {:.3f} mN", 1e3 * inc.insertion_force_N,
+                         1e3 * spec.force_limit_N), d);
+    } else if (d >= spec.stall_window_mm - 1e-12) {
+      // The increment at (or just before) one window back.
+      const InsertionIncrement* back = nullptr;
+      for (auto it = result.increments.rbegin(); it != result.increments.rend(); ++it)
+        if (it->depth_mm <= d - spec.stall_window_mm + 1e-12) { back = &*it; break; }
+      const Eigen::Vector3d back_tip = back ? back->tip_position_mm : tip_start;
+      const double tool = d - (back ? back->depth_mm : 0.0);
+      const double tip = (inc.tip_position_mm - back_tip).norm();
+      if (tip < spec.stall_fraction * tool)
+        decide(InsertionStatus::blocked,
+               fmt::format("the tip moved {:.4f} mm while the tool advanced {:.3f} mm (stall below {:.0f} %)", tip,
+                           tool, 100.0 * spec.stall_fraction), d);
+    }
+    if (!decided && rec.load_factor >= 1.0)
+      decide(InsertionStatus::complete, fmt::format("reached the target depth {:.3f} mm", spec.target_depth_mm), d);
+    return !decided;
+  };
+
+  result.solve = solve_contact_static(model, placed.load, placed.solver, placed.contact, wall, observer);
+  if (!decided) {
+    decide(InsertionStatus::failed, result.solve.failure_reason.empty() ? "the solve ended without an outcome"
+                                                                        : result.solve.failure_reason,
+           result.increments.empty() ? 0.0 : result.increments.back().depth_mm);
+  }
+  if (!result.increments.empty()) {
+    result.depth_mm = result.increments.back().depth_mm;
+    result.angular_depth_deg = result.increments.back().angular_depth_deg;
+  }
+  return result;
+}
+
+}  // namespace cisim

@@ -1,0 +1,103 @@
+#pragma once
+/// @file insertion.hpp
+/// @brief One simulated surgery: the tool pushes the implant into the cochlea at constant speed
+/// along an insertion axis through the round window; every push increment is a quasi-static
+/// equilibrium against the walls (Signorini + Coulomb); the run stops as soon as its outcome is
+/// decided.
+///
+/// Tool. The tool holds the implant's base node (position and orientation) and moves it along
+/// the insertion axis a. The whole implant is discretised once (no nodes appear as it goes in, so
+/// the force history cannot jump when they would); everything between the tool and the entry is
+/// free and can buckle. At the start the implant is straight along a with its tip start_gap_mm
+/// before the entry point. a = cos(theta) t - sin(theta) e(phi): the tool comes from the side
+/// e(phi) = cos(phi) e_out + sin(phi) m_perp, where m_perp is the modiolar axis made orthogonal
+/// to t and e_out = t x m_perp points, in the basal turn's plane, out of the spiral (for a spiral
+/// that turns about +m). At phi = 0 the implant comes from outside the spiral and heads for the
+/// modiolar side of the entrance (theta = 85: nearly perpendicular to its wall); at phi = 90 it
+/// comes from the apex side and heads for the floor; at phi = -90 for the roof, where the basilar
+/// membrane is.
+///
+/// Outcomes, checked after every accepted increment in this order:
+///  - tip fold-over: the tip's tangent has turned by more than fold_angle_deg relative to the
+///    centreline's tangent fold_length_mm behind it;
+///  - buckled outside: a node outside the cochlea (behind the plane through the entry point
+///    normal to t) lies more than buckle_deflection_mm off the insertion axis;
+///  - blocked: the insertion force exceeds force_limit_N, or over the last stall_window_mm of
+///    tool advance the tip moved less than stall_fraction of that advance;
+///  - complete: the tool has advanced target_depth_mm;
+///  - failed: no equilibrium could be found (the solver's reason is kept).
+///
+/// Angular insertion depth: the angle the tip has swept about the modiolar axis (through the
+/// modiolus origin) since the start, seen from the apex side, unwrapped across increments.
+
+#include "engine/contact/contact_static_solver.hpp"
+#include "engine/geometry/parametric_cochlea.hpp"
+#include "engine/scene/scene.hpp"
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace cisim {
+
+/// How an insertion ended.
+enum class InsertionStatus { complete, blocked, buckled_outside, fold_over, membrane_rupture, failed };
+
+/// "complete", "blocked", "buckled_outside", "fold_over", "membrane_rupture" or "failed".
+const char* status_name(InsertionStatus status);
+
+/// Where the tool starts and where it pushes.
+struct InsertionPose {
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  ///< insertion axis a, unit, into the cochlea
+  Eigen::Vector3d base_position_mm = Eigen::Vector3d::Zero();  ///< the tool's start: entry - (L + gap) a
+  Eigen::Vector3d base_normal = Eigen::Vector3d::UnitY();      ///< the implant's roll: m made orthogonal to a
+};
+
+/// The insertion axis and the tool's start for `spec` into `cochlea`, for an implant of `length_mm`.
+InsertionPose insertion_pose(const CochleaModel& cochlea, const InsertionSpec& spec, double length_mm);
+
+/// One accepted push increment, in the engine's units (mm, N, deg).
+struct InsertionIncrement {
+  double depth_mm = 0.0;              ///< tool advance
+  double time_s = 0.0;                ///< depth / speed
+  double insertion_force_N = 0.0;     ///< axial reaction at the tool (what pushes the implant in)
+  double wall_normal_force_N = 0.0;   ///< sum of the walls' normal forces
+  double wall_friction_force_N = 0.0; ///< sum of the walls' friction force magnitudes
+  Eigen::Vector3d wall_force_N = Eigen::Vector3d::Zero();  ///< the walls' resultant on the implant
+  int contacts = 0;
+  Eigen::Vector3d tip_position_mm = Eigen::Vector3d::Zero();
+  double tip_travel_mm = 0.0;         ///< distance the tip moved since the start
+  double angular_depth_deg = 0.0;
+  double outside_deflection_mm = 0.0; ///< largest distance of an outside node from the axis
+  double tip_turn_deg = 0.0;          ///< tip tangent against the tangent fold_length_mm behind
+  int newton_iterations = 0;
+  double residual = 0.0;
+  double force_balance = 0.0;
+  double moment_balance = 0.0;
+  double max_penetration_mm = 0.0;
+  int contact_iterations = 0;
+  long long queries_made = 0, queries_skipped = 0;
+};
+
+/// A whole insertion: outcome, per-increment record and the underlying solve.
+struct InsertionResult {
+  InsertionStatus status = InsertionStatus::failed;
+  std::string reason;                 ///< why the run ended, in words with numbers and units
+  double decided_at_depth_mm = 0.0;   ///< tool advance at which the outcome was decided
+  double depth_mm = 0.0;              ///< tool advance reached
+  double angular_depth_deg = 0.0;     ///< of the tip at the end
+  double peak_insertion_force_N = 0.0;
+  double peak_wall_force_N = 0.0;     ///< largest sum of normal forces
+  InsertionPose pose;
+  std::vector<InsertionIncrement> increments;
+  ContactStaticResult solve;          ///< the steps, final state and contacts
+};
+
+/// The scene with its [base] and [load] set for the insertion's pose and push.
+BeamScene insertion_scene(const BeamScene& scene, const InsertionPose& pose);
+
+/// Runs the insertion of `scene` (which needs [insertion]) into `cochlea`, whose wall `wall` indexes.
+InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochlea, const SurfaceIndex& wall);
+
+}  // namespace cisim

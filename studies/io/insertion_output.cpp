@@ -1,0 +1,97 @@
+/// @file insertion_output.cpp
+/// @brief Layout of /insertion: per-increment series and the summary attributes.
+
+#include "studies/io/insertion_output.hpp"
+
+#include "studies/io/contact_output.hpp"
+#include "studies/io/h5_file.hpp"
+#include "studies/io/h5_layout.hpp"
+
+#include <vector>
+
+namespace cisim {
+namespace {
+
+using h5_layout::append;
+using h5_layout::put;
+using h5_layout::put_rows;
+
+/// /insertion/*: one row per accepted push increment.
+void write_increments(h5::Writer& out, const std::vector<InsertionIncrement>& increments) {
+  std::vector<double> depth, time, insertion_force, wall_normal, wall_friction, wall_force, tip, travel, angle;
+  std::vector<double> deflection, turn, residual, force_balance, moment_balance, penetration;
+  std::vector<int> contacts, iterations, sweeps, made, skipped;
+  for (const InsertionIncrement& i : increments) {
+    depth.push_back(i.depth_mm);
+    time.push_back(i.time_s);
+    insertion_force.push_back(1e3 * i.insertion_force_N);
+    wall_normal.push_back(1e3 * i.wall_normal_force_N);
+    wall_friction.push_back(1e3 * i.wall_friction_force_N);
+    append(wall_force, 1e3 * i.wall_force_N);
+    append(tip, i.tip_position_mm);
+    travel.push_back(i.tip_travel_mm);
+    angle.push_back(i.angular_depth_deg);
+    deflection.push_back(i.outside_deflection_mm);
+    turn.push_back(i.tip_turn_deg);
+    residual.push_back(i.residual);
+    force_balance.push_back(i.force_balance);
+    moment_balance.push_back(i.moment_balance);
+    penetration.push_back(i.max_penetration_mm);
+    contacts.push_back(i.contacts);
+    iterations.push_back(i.newton_iterations);
+    sweeps.push_back(i.contact_iterations);
+    made.push_back(static_cast<int>(i.queries_made));
+    skipped.push_back(static_cast<int>(i.queries_skipped));
+  }
+  put(out, "/insertion/depth", depth, "mm", "tool advance along the insertion axis at each accepted push increment");
+  put(out, "/insertion/time", time, "s", "time of the increment at the tool's constant speed");
+  put(out, "/insertion/insertion_force", insertion_force, "mN",
+      "axial reaction at the tool: the force pushing the implant in along the insertion axis");
+  put(out, "/insertion/wall_normal_force", wall_normal, "mN", "sum of the walls' normal contact forces");
+  put(out, "/insertion/wall_friction_force", wall_friction, "mN", "sum of the walls' friction force magnitudes");
+  put_rows(out, "/insertion/wall_force", wall_force, 3, "mN", "resultant of the walls' forces on the implant, x y z");
+  put(out, "/insertion/contacts", contacts, "1", "contacts carrying a force");
+  put_rows(out, "/insertion/tip_position", tip, 3, "mm", "tip node position, x y z");
+  put(out, "/insertion/tip_travel", travel, "mm", "distance of the tip from its start");
+  put(out, "/insertion/angular_depth", angle, "deg",
+      "angle swept by the tip about the modiolar axis since the start (round window)");
+  put(out, "/insertion/outside_deflection", deflection, "mm",
+      "largest distance off the insertion axis of the implant outside the cochlea");
+  put(out, "/insertion/tip_turn", turn, "deg", "tip tangent against the tangent fold_length_mm behind it");
+  put(out, "/insertion/newton_iterations", iterations, "1", "Newton iterations of the increment's last solve");
+  put(out, "/insertion/contact_sweeps", sweeps, "1", "Gauss-Seidel sweeps over the increment's contact solves");
+  put(out, "/insertion/residual", residual, "1", "relative out-of-balance force at acceptance");
+  put(out, "/insertion/force_balance", force_balance, "1",
+      "|tool reaction + wall forces| / largest force: global force balance");
+  put(out, "/insertion/moment_balance", moment_balance, "1", "the same for moments, over force x length");
+  put(out, "/insertion/max_penetration", penetration, "mm", "deepest penetration of a collision point");
+  put(out, "/insertion/queries_made", made, "1", "proximity queries made in the increment");
+  put(out, "/insertion/queries_skipped", skipped, "1", "proximity queries skipped (point provably far)");
+}
+
+/// The summary: attributes of /insertion.
+void write_summary(h5::Writer& out, const InsertionResult& r) {
+  out.write_attribute("/insertion", "status", std::string(status_name(r.status)));
+  out.write_attribute("/insertion", "reason", r.reason);
+  out.write_attribute("/insertion", "decided_at_depth_mm", r.decided_at_depth_mm);
+  out.write_attribute("/insertion", "depth_mm", r.depth_mm);
+  out.write_attribute("/insertion", "angular_depth_deg", r.angular_depth_deg);
+  out.write_attribute("/insertion", "peak_insertion_force_mN", 1e3 * r.peak_insertion_force_N);
+  out.write_attribute("/insertion", "peak_wall_force_mN", 1e3 * r.peak_wall_force_N);
+  put(out, "/insertion/axis", std::vector<double>{r.pose.axis.x(), r.pose.axis.y(), r.pose.axis.z()}, "1",
+      "unit insertion axis, x y z");
+}
+
+}  // namespace
+
+void write_insertion_result(const std::string& path, const BeamScene& scene, const InsertionResult& result,
+                            const std::string& resolved_scene_toml, const std::string& build_info) {
+  h5::Writer out = h5::Writer::create(path);
+  h5_layout::write_root_attributes(out, scene, status_name(result.status), resolved_scene_toml, build_info);
+  write_contact_groups(out, scene, result.solve);
+  write_increments(out, result.increments);
+  write_summary(out, result);
+  out.commit();
+}
+
+}  // namespace cisim

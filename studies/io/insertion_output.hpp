@@ -1,0 +1,19 @@
+#pragma once
+/// @file insertion_output.hpp
+/// @brief Writes one insertion to an HDF5 file, atomically: the contact solve's groups
+/// (/centreline, /load_history, /contact, /solver) and /insertion, with one row per push increment
+/// and the summary as attributes of /insertion. Forces in mN.
+
+#include "engine/insertion/insertion.hpp"
+#include "engine/scene/scene.hpp"
+
+#include <string>
+
+namespace cisim {
+
+/// Writes `result` of inserting `scene` to `path` (replacing any existing file only once the
+/// whole file is written). The root's `status` is the outcome's name. Throws cisim::h5::Error.
+void write_insertion_result(const std::string& path, const BeamScene& scene, const InsertionResult& result,
+                            const std::string& resolved_scene_toml, const std::string& build_info);
+
+}  // namespace cisim
