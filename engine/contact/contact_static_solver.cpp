@@ -342,9 +342,13 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
     // Converged: balanced with the contact forces, no penetration, and the last contact solve met
     // its tolerance. A contact that appeared at this iterate has had no solve yet (force 0 and a
     // possibly negative gap), which the penetration test catches.
+    // Frictional Gauss-Seidel can stagnate just above its tolerance (Coulomb's law is not
+    // associated): a solve that hit its cap within 10x the tolerance is accepted, and the step
+    // record keeps contact_converged = false and the residual, so that the output shows it.
     const bool balanced = check.residual <= ctx.solver.residual_tolerance;
+    const bool contact_ok = out.contact_converged || out.contact_residual <= 10.0 * ctx.spec.tolerance;
     if ((it > 0 || cw.contacts.empty()) && balanced && check.max_penetration_mm <= ctx.spec.penetration_tolerance_mm &&
-        out.contact_converged) {
+        contact_ok) {
       out.converged = true;
       return out;
     }

@@ -49,6 +49,7 @@ CochleaModel build_cochlea(const CochleaSpec& spec) {
   model.entry_point_mm = placement.rotation * (placement.scale * spec.entry_point_mm) + placement.translation_mm;
   model.entry_tangent = (placement.rotation * spec.entry_tangent).normalized();
   model.modiolar_axis = (placement.rotation * spec.modiolar_axis).normalized();
+  model.modiolus_origin_mm = placement.rotation * (placement.scale * spec.modiolus_point_mm) + placement.translation_mm;
   return model;
 }
 

@@ -65,6 +65,22 @@ double tip_turn_deg(const AcceptedStep& s, double length_mm) {
   return std::acos(std::clamp(tip_dir.dot(back_dir), -1.0, 1.0)) / kDeg;
 }
 
+/// The longest last stretch of tool advance X (mm) over which the tip moved less than
+/// `fraction` X; 0 if there is none of at least 1 um (shorter ones are too short to judge: the
+/// cut increments before a failure are that small).
+double trailing_stall_mm(const std::vector<InsertionIncrement>& increments, double fraction) {
+  constexpr double shortest_mm = 1e-3;
+  if (increments.size() < 2) return 0.0;
+  const InsertionIncrement& last = increments.back();
+  double stalled = 0.0;
+  for (std::size_t k = increments.size() - 1; k-- > 0;) {
+    const double tool = last.depth_mm - increments[k].depth_mm;
+    if (tool >= shortest_mm && (last.tip_position_mm - increments[k].tip_position_mm).norm() < fraction * tool)
+      stalled = tool;
+  }
+  return stalled;
+}
+
 }  // namespace
 
 const char* status_name(InsertionStatus status) {
@@ -190,6 +206,20 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
   };
 
   result.solve = solve_contact_static(model, placed.load, placed.solver, placed.contact, wall, observer);
+  if (!decided && !result.solve.converged) {
+    // A tip held by friction makes the implant behind it bend or buckle, which is where
+    // equilibria become hard to find: a failure right after the tip stopped is a blocked
+    // insertion, and the solver's reason is kept.
+    const double stalled_mm = trailing_stall_mm(result.increments, spec.stall_fraction);
+    if (stalled_mm > 0.0) {
+      const InsertionIncrement& last = result.increments.back();
+      decide(InsertionStatus::blocked,
+             fmt::format("the tip stopped (it moved less than {:.0f} % of the tool's last {:.4f} mm of advance), "
+                         "and then no equilibrium was found: {}",
+                         100.0 * spec.stall_fraction, stalled_mm, result.solve.failure_reason),
+             last.depth_mm);
+    }
+  }
   if (!decided) {
     decide(InsertionStatus::failed, result.solve.failure_reason.empty() ? "the solve ended without an outcome"
                                                                         : result.solve.failure_reason,

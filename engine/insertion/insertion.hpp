@@ -25,7 +25,9 @@
 ///  - blocked: the insertion force exceeds force_limit_N, or over the last stall_window_mm of
 ///    tool advance the tip moved less than stall_fraction of that advance;
 ///  - complete: the tool has advanced target_depth_mm;
-///  - failed: no equilibrium could be found (the solver's reason is kept).
+///  - failed: no equilibrium could be found (the solver's reason is kept) -- except right after
+///    the tip stopped (over some last stretch of tool advance, 1 um or more, it moved less than
+///    stall_fraction of it): that is blocked, with the solver's reason in its own.
 ///
 /// Angular insertion depth: the angle the tip has swept about the modiolar axis (through the
 /// modiolus origin) since the start, seen from the apex side, unwrapped across increments.

@@ -111,6 +111,7 @@ struct CochleaSpec {
   Eigen::Vector3d entry_point_mm = Eigen::Vector3d::Zero();        ///< required for a mesh
   Eigen::Vector3d entry_tangent = Eigen::Vector3d::UnitX();        ///< required for a mesh; normalised
   Eigen::Vector3d modiolar_axis = Eigen::Vector3d::UnitZ();        ///< normalised
+  Eigen::Vector3d modiolus_point_mm = Eigen::Vector3d::Zero();     ///< a point on the modiolar axis
 };
 
 /// The insertion: the tool pushes the implant's base along an axis through the cochlea's entry
@@ -124,7 +125,7 @@ struct InsertionSpec {
   double speed_mm_s = 1.0;           ///< tool speed: gives the increments their times
   double start_gap_mm = 0.0;         ///< the tip starts this far before the entry point
   double force_limit_N = 0.1;        ///< blocked once the insertion force exceeds this
-  double stall_window_mm = 1.0;      ///< blocked when, over this much tool advance, ...
+  double stall_window_mm = 0.5;      ///< blocked when, over this much tool advance, ...
   double stall_fraction = 0.1;       ///< ... the tip advanced less than this fraction of it
   double buckle_deflection_mm = 1.0; ///< buckled outside: the free part strays this far off the axis
   double fold_angle_deg = 120.0;     ///< fold-over: the tip turns back by more than this ...

@@ -322,6 +322,7 @@ const std::vector<KeySpec>& mesh_cochlea_specs() {
       {"entry_point", Kind::Vector3, Dimension::Length, Presence::Optional},
       {"entry_tangent", Kind::Vector3, Dimension::None, Presence::Optional},
       {"modiolar_axis", Kind::Vector3, Dimension::None, Presence::Default, vec3(d.modiolar_axis)},
+      {"modiolus_point", Kind::Vector3, Dimension::Length, Presence::Default, vec3(d.modiolus_point_mm)},
   };
   return specs;
 }
@@ -975,6 +976,7 @@ CochleaSpec read_cochlea(const toml::table& table, const Source& src) {
   c.entry_point_mm = f.vector("entry_point");
   c.entry_tangent = unit_direction(f, "entry_tangent", src);
   c.modiolar_axis = unit_direction(f, "modiolar_axis", src);
+  c.modiolus_point_mm = f.vector("modiolus_point");
   // The implant enters across the spiral, not along the modiolus; as for the base's normal, below
   // ~1e-6 rad the angle between them is mostly rounding noise.
   if (!(c.entry_tangent.cross(c.modiolar_axis).stableNorm() > 1e-6)) {
@@ -1133,6 +1135,7 @@ std::string cochlea_toml(const CochleaSpec& c) {
     out += fmt::format("entry_point_mm = {}\n", toml_vector(c.entry_point_mm));
     out += fmt::format("entry_tangent = {}\n", toml_vector(c.entry_tangent));
     out += fmt::format("modiolar_axis = {}\n", toml_vector(c.modiolar_axis));
+    out += fmt::format("modiolus_point_mm = {}\n", toml_vector(c.modiolus_point_mm));
     return out;
   }
   out += fmt::format("basal_diameter_mm = {}\n", toml_float(c.basal_diameter_mm));
