@@ -12,6 +12,7 @@ add_executable(cisim_tests
   engine/geometry/test_mesh_io.cpp
   engine/geometry/test_parametric_cochlea.cpp
   engine/geometry/test_surface_index.cpp
+  engine/insertion/test_insertion.cpp
   studies/io/test_h5_file.cpp
   validation/test_beam_validation.cpp
   validation/test_contact_validation.cpp
@@ -21,6 +22,7 @@ target_link_libraries(cisim_tests PRIVATE cisim_io cisim_engine cisim_kernels Ca
                                           TBB::tbb)
 target_compile_definitions(cisim_tests PRIVATE
   CISIM_EXE="$<TARGET_FILE:cisim>"
-  CISIM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  CISIM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  CISIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(cisim_tests cisim)
 catch_discover_tests(cisim_tests)

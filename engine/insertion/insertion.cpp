@@ -200,8 +200,14 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
                fmt::format("the tip moved {:.4f} mm while the tool advanced {:.3f} mm (stall below {:.0f} %)", tip,
                            tool, 100.0 * spec.stall_fraction), d);
     }
-    if (!decided && rec.load_factor >= 1.0)
-      decide(InsertionStatus::complete, fmt::format("reached the target depth {:.3f} mm", spec.target_depth_mm), d);
+    if (!decided && rec.load_factor >= 1.0) {
+      // With no anatomy outside the entry, a steep tool can slide the tip off the rim instead of
+      // into the lumen: reaching the depth is complete only with the tip inside.
+      if ((inc.tip_position_mm - cochlea.entry_point_mm).dot(cochlea.entry_tangent) <= 0.0)
+        decide(InsertionStatus::blocked, "the tool reached the target depth but the tip is not inside the cochlea", d);
+      else
+        decide(InsertionStatus::complete, fmt::format("reached the target depth {:.3f} mm", spec.target_depth_mm), d);
+    }
     return !decided;
   };
 

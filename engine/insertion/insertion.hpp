@@ -24,7 +24,8 @@
 ///    normal to t) lies more than buckle_deflection_mm off the insertion axis;
 ///  - blocked: the insertion force exceeds force_limit_N, or over the last stall_window_mm of
 ///    tool advance the tip moved less than stall_fraction of that advance;
-///  - complete: the tool has advanced target_depth_mm;
+///  - complete: the tool has advanced target_depth_mm with the tip inside the cochlea (in front
+///    of the entry plane; else blocked: a steep tool can slide the tip off the open entrance);
 ///  - failed: no equilibrium could be found (the solver's reason is kept) -- except right after
 ///    the tip stopped (over some last stretch of tool advance, 1 um or more, it moved less than
 ///    stall_fraction of it): that is blocked, with the solver's reason in its own.

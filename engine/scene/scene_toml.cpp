@@ -1228,16 +1228,18 @@ std::string to_toml(const BeamScene& scene) {
     out += fmt::format("rest_curvature_1_mm = {}\n", toml_vector(s.rest_curvature_1_mm));
   }
 
-  out += "\n[base]\n";
-  out += fmt::format("position_mm = {}\n", toml_vector(scene.base.position_mm));
-  out += fmt::format("axis = {}\n", toml_vector(scene.base.axis));
-  out += fmt::format("normal = {}\n", toml_vector(scene.base.normal));
+  if (!scene.has_insertion) {  // an insertion sets the tool's pose and push itself
+    out += "\n[base]\n";
+    out += fmt::format("position_mm = {}\n", toml_vector(scene.base.position_mm));
+    out += fmt::format("axis = {}\n", toml_vector(scene.base.axis));
+    out += fmt::format("normal = {}\n", toml_vector(scene.base.normal));
 
-  out += "\n[load]\n";
-  out += fmt::format("tip_force_N = {}\n", toml_vector(scene.load.tip_force_N));
-  out += fmt::format("tip_moment_N_mm = {}\n", toml_vector(scene.load.tip_moment_N_mm));
-  out += fmt::format("base_displacement_mm = {}\n", toml_vector(scene.load.base_displacement_mm));
-  out += fmt::format("steps = {}\n", scene.load.steps);
+    out += "\n[load]\n";
+    out += fmt::format("tip_force_N = {}\n", toml_vector(scene.load.tip_force_N));
+    out += fmt::format("tip_moment_N_mm = {}\n", toml_vector(scene.load.tip_moment_N_mm));
+    out += fmt::format("base_displacement_mm = {}\n", toml_vector(scene.load.base_displacement_mm));
+    out += fmt::format("steps = {}\n", scene.load.steps);
+  }
 
   out += "\n[solver]\n";
   out += fmt::format("residual_tolerance = {}\n", toml_float(scene.solver.residual_tolerance));

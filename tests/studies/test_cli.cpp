@@ -53,6 +53,30 @@ TEST_CASE("The static example (example-scene --static) bends the array under its
     CHECK(h5.has_attribute(path, "units"));
 }
 
+TEST_CASE("cisim run with no scene runs the built-in insertion and records its outcome", "[cli]") {
+  TempDir dir;
+  std::string log;
+  REQUIRE(run_command("run", dir, &log) == 0);
+  INFO(log);
+  const std::string out = dir.file("cisim_default.h5");
+  REQUIRE(std::filesystem::exists(out));
+  cisim::h5::Reader h5(out);
+  const std::string status = h5.read_string_attribute("/insertion", "status");
+  CHECK((status == "complete" || status == "blocked" || status == "buckled_outside" || status == "fold_over"));
+  CHECK(h5.read_string_attribute("/", "status") == status);
+  // Into the basal turn: the straight array reaches the lateral wall after about 5 mm.
+  const auto depth = h5.read("/insertion/depth");
+  REQUIRE(!depth.empty());
+  CHECK(depth.back() > 5.0);
+  const auto force = h5.read("/insertion/insertion_force");
+  CHECK(*std::max_element(force.begin(), force.end()) > 1.0);  // mN
+  for (const char* path : {"/insertion/depth", "/insertion/insertion_force", "/insertion/wall_normal_force",
+                           "/insertion/angular_depth", "/insertion/tip_position", "/insertion/force_balance",
+                           "/insertion/residual", "/insertion/contacts", "/centreline/position"})
+    CHECK(h5.has_attribute(path, "units"));
+  CHECK(h5.read_string_attribute("/insertion/insertion_force", "units") == "mN");
+}
+
 TEST_CASE("The printed example scene runs as a file", "[cli]") {
   TempDir dir;
   std::string scene;

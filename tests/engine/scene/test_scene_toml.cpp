@@ -344,6 +344,19 @@ TEST_CASE("printing and reparsing gives the same scene bit for bit", "[scene]") 
     CHECK(text.find("length_mm = 25.0\n") != std::string::npos);
     check_identical(parse_scene_text(text, "<built-in>"), s);
   }
+  SECTION("the built-in insertion") {
+    const BeamScene s = parse_scene_text(default_insertion_toml(), "<built-in insertion>");
+    REQUIRE(s.has_insertion);
+    const std::string text = to_toml(s);
+    INFO(text);
+    CHECK(text.find("[base]") == std::string::npos);  // the insertion places the tool
+    const BeamScene again = parse_scene_text(text, "<built-in insertion>");
+    check_identical(again, s);
+    CHECK(again.insertion.angle_deg == s.insertion.angle_deg);
+    CHECK(again.insertion.force_limit_N == s.insertion.force_limit_N);
+    CHECK(again.insertion.stall_window_mm == s.insertion.stall_window_mm);
+    CHECK(to_toml(again) == text);
+  }
   SECTION("a scene in alternative units, with a -0.0 and escaped title") {
     const BeamScene s = parse_scene_text(alternative_units_scene, "alt.toml");
     CHECK(std::signbit(s.implant.sections[0].rest_curvature_1_mm[1]));

@@ -1,0 +1,206 @@
+/// @file test_insertion.cpp
+/// @brief The insertion through the user's path (scene text -> parser -> cochlea -> run): the
+/// tool's pose, the outcomes, and the physical trends of issue 5 with numbers that could fail.
+
+#include "engine/geometry/cochlea.hpp"
+#include "engine/geometry/surface_index.hpp"
+#include "engine/insertion/insertion.hpp"
+#include "engine/scene/scene.hpp"
+#include "tests/support/shared_data.hpp"
+
+#include <catch2/catch.hpp>
+#include <fmt/format.h>
+
+#include <cmath>
+#include <numbers>
+#include <regex>
+#include <string>
+
+namespace {
+
+using namespace cisim;
+
+/// The built-in insertion with some of its keys changed (key = value lines replaced).
+std::string built_in_with(double mu, double angle_deg, double azimuth_deg, double depth_mm, int elements = 50,
+                          double step_mm = 0.25) {
+  std::string text = default_insertion_toml();
+  auto set = [&](const std::string& key, const std::string& value) {
+    const std::regex line("\n" + key + " = [^\n]*");
+    REQUIRE(std::regex_search(text, line));
+    text = std::regex_replace(text, line, "\n" + key + " = " + value);
+  };
+  set("friction", fmt::format("{}", mu));
+  set("angle_deg", fmt::format("{}", angle_deg));
+  set("azimuth_deg", fmt::format("{}", azimuth_deg));
+  set("target_depth_mm", fmt::format("{}", depth_mm));
+  set("elements", fmt::format("{}", elements));
+  set("step_mm", fmt::format("{}", step_mm));
+  return text;
+}
+
+/// Parses and runs an insertion scene.
+InsertionResult insert(const BeamScene& scene) {
+  const CochleaModel cochlea = build_cochlea(scene.cochlea);
+  const SurfaceIndex wall(cochlea.wall);
+  return run_insertion(scene, cochlea, wall);
+}
+
+InsertionResult insert(const std::string& text) { return insert(parse_scene_text(text, "test.toml")); }
+
+/// The insertion force at `depth_mm`, linearly interpolated between increments.
+double force_at(const InsertionResult& r, double depth_mm) {
+  REQUIRE(!r.increments.empty());
+  REQUIRE(r.increments.back().depth_mm >= depth_mm - 1e-12);
+  double prev_d = 0.0, prev_f = 0.0;
+  for (const InsertionIncrement& i : r.increments) {
+    if (i.depth_mm >= depth_mm) {
+      const double w = (depth_mm - prev_d) / (i.depth_mm - prev_d);
+      return prev_f + w * (i.insertion_force_N - prev_f);
+    }
+    prev_d = i.depth_mm;
+    prev_f = i.insertion_force_N;
+  }
+  return prev_f;
+}
+
+/// Force balance and penetration at every increment, to the Newton and contact tolerances.
+void check_invariants(const BeamScene& scene, const InsertionResult& r) {
+  // Newton stops at residual_tolerance per node: summed over the nodes the balance of the whole
+  // implant is within sqrt(nodes) of it.
+  const double balance_bound = std::sqrt(scene.implant.elements + 1.0) * scene.solver.residual_tolerance;
+  for (const InsertionIncrement& i : r.increments) {
+    INFO("depth " << i.depth_mm << " mm");
+    CHECK(i.force_balance <= balance_bound);
+    CHECK(i.max_penetration_mm <= scene.contact.penetration_tolerance_mm);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("Insertion pose: the axis makes the insertion angle with the entry tangent", "[insertion]") {
+  const BeamScene scene = parse_scene_text(default_insertion_toml(), "built-in");
+  const CochleaModel cochlea = build_cochlea(scene.cochlea);
+  const Eigen::Vector3d& t = cochlea.entry_tangent;
+  for (double angle : {0.0, 30.0, 85.0}) {
+    for (double azimuth : {0.0, 90.0, -90.0, 180.0}) {
+      InsertionSpec spec = scene.insertion;
+      spec.angle_deg = angle;
+      spec.azimuth_deg = azimuth;
+      const InsertionPose pose = insertion_pose(cochlea, spec, 25.0);
+      INFO("angle " << angle << " azimuth " << azimuth);
+      CHECK(std::acos(std::clamp(pose.axis.dot(t), -1.0, 1.0)) * 180.0 / std::numbers::pi ==
+            Approx(angle).margin(1e-9));
+      // The tip starts at the entry point, the tool 25 mm behind it on the axis.
+      CHECK((pose.base_position_mm + 25.0 * pose.axis - cochlea.entry_point_mm).norm() < 1e-12);
+      CHECK(std::abs(pose.base_normal.dot(pose.axis)) < 1e-12);
+    }
+  }
+  // Azimuth 0 puts the tool outside the spiral (on the side of t x m, away from the modiolus:
+  // at the entry point it points outward), azimuth 180 inside, azimuth 90 on the apex side.
+  const Eigen::Vector3d m_perp = (cochlea.modiolar_axis - cochlea.modiolar_axis.dot(t) * t).normalized();
+  const Eigen::Vector3d e_out = t.cross(m_perp);
+  CHECK(e_out.dot(cochlea.entry_point_mm - cochlea.modiolus_origin_mm) > 0.0);
+  auto tool_side = [&](double azimuth) {
+    InsertionSpec spec = scene.insertion;
+    spec.angle_deg = 45.0;
+    spec.azimuth_deg = azimuth;
+    return insertion_pose(cochlea, spec, 5.0).base_position_mm - cochlea.entry_point_mm;
+  };
+  CHECK(tool_side(0.0).dot(e_out) == Approx(5.0 * std::sin(std::numbers::pi / 4)));
+  CHECK(tool_side(180.0).dot(e_out) == Approx(-5.0 * std::sin(std::numbers::pi / 4)));
+  CHECK(tool_side(90.0).dot(m_perp) == Approx(5.0 * std::sin(std::numbers::pi / 4)));
+}
+
+TEST_CASE("A frictionless aligned insertion into the built-in cochlea completes, balanced", "[insertion]") {
+  const BeamScene scene = parse_scene_text(built_in_with(0.0, 0.0, 0.0, 9.0), "test.toml");
+  const InsertionResult r = insert(scene);
+  INFO(r.reason);
+  REQUIRE(r.status == InsertionStatus::complete);
+  CHECK(r.depth_mm == Approx(9.0));
+  // Past the hook and into the basal turn: the tip has swept more than 90 deg about the modiolus.
+  CHECK(r.angular_depth_deg > 90.0);
+  // The array meets the lateral wall of the basal turn: tens of mN, not nothing and not off the scale.
+  CHECK(r.peak_insertion_force_N > 0.005);
+  CHECK(r.peak_insertion_force_N < 0.1);
+  check_invariants(scene, r);
+}
+
+TEST_CASE("The insertion force rises with depth and with friction", "[insertion]") {
+  const BeamScene frictionless = parse_scene_text(built_in_with(0.0, 0.0, 0.0, 7.5), "test.toml");
+  const BeamScene rough = parse_scene_text(built_in_with(0.25, 0.0, 0.0, 7.5), "test.toml");
+  const InsertionResult r0 = insert(frictionless), r25 = insert(rough);
+  REQUIRE(r0.status == InsertionStatus::complete);
+  REQUIRE(r25.status == InsertionStatus::complete);
+  // Before the tip reaches the lateral wall the array moves freely.
+  CHECK(std::abs(force_at(r25, 4.0)) < 1e-6);
+  // Then the force grows with every millimetre.
+  CHECK(force_at(r25, 6.5) > force_at(r25, 6.0));
+  CHECK(force_at(r25, 7.0) > force_at(r25, 6.5));
+  CHECK(force_at(r25, 7.5) > force_at(r25, 7.0));
+  // Friction adds to it: more than a quarter more at mu = 0.25.
+  CHECK(force_at(r25, 7.5) > 1.25 * force_at(r0, 7.5));
+  check_invariants(rough, r25);
+}
+
+TEST_CASE("A wide insertion angle presses the walls harder than an aligned one", "[insertion]") {
+  // The seed's Fig. 7 trend: at 45 deg the straight array meets the entrance wall at once.
+  const InsertionResult aligned = insert(built_in_with(0.25, 0.0, 0.0, 2.5));
+  const InsertionResult wide = insert(built_in_with(0.25, 45.0, 0.0, 2.5));
+  REQUIRE(aligned.status == InsertionStatus::complete);
+  REQUIRE(wide.status == InsertionStatus::complete);
+  CHECK(aligned.peak_wall_force_N < 1e-6);
+  CHECK(wide.peak_wall_force_N > 0.005);
+}
+
+TEST_CASE("A high friction coefficient blocks the insertion", "[insertion]") {
+  const InsertionResult r = insert(built_in_with(1.0, 0.0, 0.0, 9.0));
+  INFO(r.reason);
+  CHECK(r.status == InsertionStatus::blocked);
+  CHECK(r.depth_mm < 9.0);
+  // ... while at mu = 0 the same insertion completes (the test above).
+}
+
+TEST_CASE("Refining the push increment and the elements converges the peak insertion force", "[insertion]") {
+  // (50 elements, 0.25 mm) against (100 elements, 0.125 mm), frictionless to 8 mm.
+  const InsertionResult coarse = insert(built_in_with(0.0, 0.0, 0.0, 8.0, 50, 0.25));
+  const InsertionResult fine = insert(built_in_with(0.0, 0.0, 0.0, 8.0, 100, 0.125));
+  REQUIRE(coarse.status == InsertionStatus::complete);
+  REQUIRE(fine.status == InsertionStatus::complete);
+  const double change = std::abs(coarse.peak_insertion_force_N - fine.peak_insertion_force_N) / fine.peak_insertion_force_N;
+  INFO("peak " << 1e3 * coarse.peak_insertion_force_N << " mN -> " << 1e3 * fine.peak_insertion_force_N << " mN");
+  CHECK(change < 0.03);
+}
+
+TEST_CASE("The insertion into the real segmented cochlea ends with an outcome, not a failure", "[insertion]") {
+  if (!cisim::test::shared_data_file("beamadapter-cochlea/cochlea_wall.obj")) return;
+  const BeamScene scene =
+      parse_scene_file(std::string(CISIM_SOURCE_DIR) + "/studies/scenes/insert_into_beamadapter_cochlea.toml");
+  const InsertionResult r = insert(scene);
+  INFO(r.reason);
+  CHECK(r.status != InsertionStatus::failed);
+  CHECK(r.depth_mm > 1.0);
+  check_invariants(scene, r);
+}
+
+TEST_CASE("[insertion] refuses a depth that would push the tool into the cochlea, naming the key", "[insertion]") {
+  try {
+    (void)parse_scene_text(built_in_with(0.25, 0.0, 0.0, 26.0), "deep.toml");
+    FAIL("accepted");
+  } catch (const SceneError& e) {
+    CHECK(e.key() == "insertion.target_depth_mm");
+    CHECK(std::string(e.what()).find("deep.toml:") == 0);
+  }
+  try {
+    (void)parse_scene_text(built_in_with(0.25, 95.0, 0.0, 5.0), "steep.toml");
+    FAIL("accepted");
+  } catch (const SceneError& e) {
+    CHECK(e.key() == "insertion.angle_deg");
+  }
+  try {  // the insertion places and moves the tool: a [load] beside it would be silently ignored
+    (void)parse_scene_text(built_in_with(0.25, 0.0, 0.0, 5.0) + "\n[load]\nsteps = 4\n", "both.toml");
+    FAIL("accepted");
+  } catch (const SceneError& e) {
+    CHECK(e.key() == "load");
+    CHECK(std::string(e.what()).find("set by [insertion]") != std::string::npos);
+  }
+}
