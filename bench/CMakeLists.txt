@@ -6,6 +6,7 @@ add_executable(cisim_bench
   engine/bench_coulomb_pgs.cpp
   engine/bench_contact_step.cpp
   engine/bench_surface_index.cpp
+  engine/bench_insertion.cpp
 )
 target_include_directories(cisim_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(cisim_bench PRIVATE cisim_engine cisim_kernels benchmark::benchmark_main TBB::tbb)

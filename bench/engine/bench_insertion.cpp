@@ -1,0 +1,64 @@
+// One whole insertion on one core, through the same path as `cisim run`: the built-in insertion
+// (theta = 0, mu = 0.25, to 20 mm; it ends blocked near 8.5 mm), the same insertion frictionless
+// to 9 mm (complete), and to 4 mm (before the tip meets a wall: the cost of the free push).
+// Reported per insertion, with increments, ms per increment and the solver work.
+#include "engine/geometry/cochlea.hpp"
+#include "engine/geometry/surface_index.hpp"
+#include "engine/insertion/insertion.hpp"
+#include "engine/scene/scene.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <chrono>
+#include <regex>
+#include <string>
+
+namespace {
+
+std::string with(std::string text, const std::string& key, const std::string& value) {
+  return std::regex_replace(text, std::regex("\n" + key + " = [^\n]*"), "\n" + key + " = " + value);
+}
+
+void run(benchmark::State& state, const std::string& text) {
+  const cisim::BeamScene scene = cisim::parse_scene_text(text, "bench");
+  const cisim::CochleaModel cochlea = cisim::build_cochlea(scene.cochlea);  // shared by every run
+  const cisim::SurfaceIndex wall(cochlea.wall);
+  double increments = 0, newton = 0, sweeps = 0, depth = 0, ms_per_increment = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    const cisim::InsertionResult r = cisim::run_insertion(scene, cochlea, wall);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    ms_per_increment = ms / static_cast<double>(std::max<std::size_t>(1, r.increments.size()));
+    if (r.status == cisim::InsertionStatus::failed) state.SkipWithError(r.reason.c_str());
+    increments = static_cast<double>(r.increments.size());
+    depth = r.depth_mm;
+    newton = sweeps = 0;
+    for (const auto& i : r.increments) {
+      newton += i.newton_iterations;
+      sweeps += i.contact_iterations;
+    }
+    benchmark::DoNotOptimize(r.peak_insertion_force_N);
+  }
+  state.counters["increments"] = increments;
+  state.counters["depth_mm"] = depth;
+  state.counters["newton"] = newton;
+  state.counters["pgs_sweeps"] = sweeps;
+  state.counters["ms_per_increment"] = ms_per_increment;  // of the last run
+}
+
+void BM_DefaultInsertion(benchmark::State& state) { run(state, cisim::default_insertion_toml()); }
+
+void BM_FrictionlessTo9mm(benchmark::State& state) {
+  run(state, with(with(cisim::default_insertion_toml(), "friction", "0.0"), "target_depth_mm", "9.0"));
+}
+
+void BM_FreePushTo4mm(benchmark::State& state) {
+  run(state, with(cisim::default_insertion_toml(), "target_depth_mm", "4.0"));
+}
+
+}  // namespace
+
+BENCHMARK(BM_DefaultInsertion)->Name("insertion/default_mu0.25_blocked")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_FrictionlessTo9mm)->Name("insertion/mu0_to_9mm_complete")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FreePushTo4mm)->Name("insertion/free_push_to_4mm")->Unit(benchmark::kMillisecond);
