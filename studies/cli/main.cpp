@@ -142,18 +142,9 @@ std::optional<cisim::SurfaceIndex> index_wall(const cisim::BeamScene& scene, cis
 /// The walls the implant meets: the scene's cochlea wall, indexed for closest-point queries;
 /// logs why on failure (bad parameters, an unreadable or unusable mesh).
 std::optional<cisim::SurfaceIndex> load_wall(const cisim::BeamScene& scene) {
-  try {
-    cisim::CochleaModel cochlea = cisim::build_cochlea(scene.cochlea);
-    spdlog::info("{}", cisim::describe_mesh(cochlea.wall));
-    return cisim::SurfaceIndex(std::move(cochlea.wall));
-  } catch (const cisim::CochleaError& e) {
-    spdlog::error("{}: {}", scene.source_name, e.what());
-  } catch (const cisim::MeshError& e) {
-    spdlog::error("{}", e.what());  // the message starts with the mesh file
-  } catch (const std::invalid_argument& e) {
-    spdlog::error("{}: wall mesh: {}", scene.source_name, e.what());
-  }
-  return std::nullopt;
+  std::optional<cisim::CochleaModel> cochlea = load_cochlea(scene);
+  if (!cochlea) return std::nullopt;
+  return index_wall(scene, std::move(cochlea->wall));
 }
 
 /// A force in N as mN for the log; values that print as zero are zero, so that a reaction of
