@@ -105,7 +105,7 @@ TEST_CASE("A rod compressed beyond its free buckling load is held by a tube", "[
   // against the tube. The tangent of the rod alone is then indefinite (the walls hold the mode),
   // which the solver stabilises; the equilibrium it finds must balance: frictionless walls
   // parallel to the axis take no axial force, so the clamp takes all of it.
-  const double radius = 0.25, tube_radius = 0.6, length_mm = 20.0;
+  const double tube_radius = 0.6, length_mm = 20.0;  // the rod has radius 0.25 mm
   const cisim::BeamModel model = rod({0, 0, 0}, 40, length_mm);
   const double ei = model.elements.bending_stiffness_N_mm2[0];
   const double critical_N = std::numbers::pi * std::numbers::pi * ei / (4.0 * length_mm * length_mm);
