@@ -129,6 +129,9 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
   const BeamScene placed = insertion_scene(scene, result.pose);
   const BeamModel model = build_beam_model(placed.implant, placed.base);
 
+  // Room for every nominal increment and as many cut ones: the observer then does not allocate
+  // in the step loop unless the solve cuts more often than that.
+  result.increments.reserve(2 * static_cast<std::size_t>(placed.load.steps));
   const Eigen::Vector3d tip_start = cochlea.entry_point_mm - spec.start_gap_mm * result.pose.axis;
   double last_angle_rad = polar_angle_rad(cochlea, tip_start);
   double swept_rad = 0.0;
