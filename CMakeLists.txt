@@ -37,6 +37,9 @@ find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(assimp 5 REQUIRED)
+# Header-only: Boost.Random's Sobol sequence and Boost.Math's quantiles (studies); pcg's generators.
+find_package(Boost 1.74 REQUIRED)
+find_path(PCG_INCLUDE_DIR pcg_random.hpp REQUIRED)
 
 add_subdirectory(kernels)
 add_subdirectory(engine)

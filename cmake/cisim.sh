@@ -16,7 +16,7 @@ packages=(
   g++ cmake ninja-build
   libeigen3-dev libtbb-dev libxsimd-dev libhdf5-dev hdf5-tools
   libcli11-dev libtomlplusplus-dev libspdlog-dev libfmt-dev
-  catch2 libbenchmark-dev libembree-dev libassimp-dev
+  catch2 libbenchmark-dev libembree-dev libassimp-dev libboost-dev libpcg-cpp-dev
 )
 
 missing=()

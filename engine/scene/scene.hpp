@@ -170,6 +170,8 @@ BeamScene parse_scene_file(const std::string& path);
 BeamScene parse_scene_text(const std::string& text, const std::string& source_name);
 /// The resolved scene as TOML, every key explicit; parsing it gives the same scene back.
 std::string to_toml(const BeamScene& scene);
+/// The [cochlea] table of a resolved scene alone: two scenes with the same text share a geometry.
+std::string cochlea_to_toml(const CochleaSpec& cochlea);
 /// The built-in example scene (a tapered implant bent by a tip load), as TOML text.
 const std::string& default_scene_toml();
 /// The built-in insertion (what `cisim run` does with no scene), as TOML text: a straight 25 mm

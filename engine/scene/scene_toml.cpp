@@ -9,6 +9,7 @@
 /// ([cochlea], [contact], ...) needs a spec list and one small read_* function.
 
 #include "engine/scene/scene.hpp"
+#include "engine/scene/edit_distance.hpp"
 
 #include <Eigen/Geometry>
 #include <fmt/format.h>
@@ -442,23 +443,6 @@ const KeySpec* stem_with_wrong_unit(std::string_view key, std::span<const KeySpe
     if ((bare || prefixed) && (!best || spec.stem.size() > best->stem.size())) best = &spec;
   }
   return best;
-}
-
-/// Levenshtein distance: how many one-character edits turn a into b.
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t above_cell = row[j];
-      const std::size_t substitute = diagonal + (a[i - 1] == b[j - 1] ? 0 : 1);
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, substitute});
-      diagonal = above_cell;
-    }
-  }
-  return row[b.size()];
 }
 
 /// The accepted key name closest to `key`, if one is within two edits (a typo, not another key).
@@ -1211,6 +1195,8 @@ BeamScene parse_scene_file(const std::string& path) {
   if (in.bad()) throw SceneError(path, 0, 0, "", "cannot read the file");
   return parse_text(text.str(), Source{path, fs::path(path).parent_path()});
 }
+
+std::string cochlea_to_toml(const CochleaSpec& cochlea) { return cochlea_toml(cochlea); }
 
 std::string to_toml(const BeamScene& scene) {
   std::string out = fmt::format("# cisim resolved scene (source: {})\n", comment_safe(scene.source_name));

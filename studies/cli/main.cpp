@@ -15,12 +15,16 @@
 #include "studies/io/h5_file.hpp"
 #include "studies/io/insertion_output.hpp"
 #include "studies/io/static_output.hpp"
+#include "studies/design/study.hpp"
+#include "studies/runner/study_runner.hpp"
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -318,6 +322,82 @@ int run_geometry(const std::string& scene_path, const std::string& out_given) {
   return 0;
 }
 
+/// Set by the first SIGINT or SIGTERM: the study starts no new run, finishes those under way,
+/// writes its file and exits; a second signal kills it at once (the journal keeps every run).
+std::atomic<bool> g_stop{false};
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void on_stop_signal(int signal) {
+  g_signal = signal;
+  g_stop.store(true);
+  std::signal(signal, SIG_DFL);
+}
+
+/// The study's output path: -o, else the study's `output`, else its name with .h5.
+std::string study_output_path(const std::string& given, const cisim::StudySpec& study, const std::string& study_path) {
+  if (!given.empty()) return given;
+  if (!study.output.empty()) return study.output;
+  if (study_path.empty()) return "cisim_study.h5";
+  return std::filesystem::path(study_path).stem().string() + ".h5";
+}
+
+/// `cisim sweep`: runs (or continues) a study and prints its outcome counts.
+int run_sweep(const std::string& study_path, const std::string& out_given, int threads, bool quiet, bool fresh,
+              double snapshot_s) {
+  cisim::StudySpec study;
+  try {
+    study = study_path.empty() ? cisim::parse_study_text(cisim::default_study_toml(), "<built-in study>")
+                               : cisim::parse_study_file(study_path);
+  } catch (const cisim::SceneError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
+  }
+  const std::string out = study_output_path(out_given, study, study_path);
+  const std::vector<cisim::RunPlan> plan = cisim::plan_runs(study);
+  spdlog::info("study {}: {}", study.source_name, study.title.empty() ? "(untitled)" : study.title);
+  spdlog::info("{} design, {} cells x {} repetitions = {} runs of {}; output {}", cisim::design_name(study.design),
+               study.samples, study.repetitions.count, plan.size(), study.scene_source, out);
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  cisim::StudyRunOptions options;
+  options.threads = threads;
+  options.quiet = quiet;
+  options.fresh = fresh;
+  options.snapshot_interval_s = snapshot_s;
+  options.stop = &g_stop;
+  options.build_info = build_info();
+  options.git_commit = CISIM_GIT_COMMIT;
+  cisim::StudyRunSummary summary;
+  try {
+    summary = cisim::run_study(study, out, options);
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return kExitOutputError;
+  }
+  if (summary.already_complete) {
+    spdlog::info("{} already holds this study, complete: nothing to run (--fresh runs it again)", out);
+    return 0;
+  }
+  std::string counts;
+  for (std::size_t s = 0; s < summary.outcomes.size(); ++s) {
+    if (summary.outcomes[s] == 0) continue;
+    counts += fmt::format("{}{} {}", counts.empty() ? "" : ", ", summary.outcomes[s],
+                          cisim::status_name(static_cast<cisim::InsertionStatus>(s)));
+  }
+  const std::size_t ran = summary.runs_done - summary.runs_resumed;
+  spdlog::info("{} of {} runs done ({} this time, in {:.1f} s: {:.3f} runs/s); outcomes: {}", summary.runs_done,
+               summary.runs_total, ran, summary.wall_time_s,
+               summary.wall_time_s > 0 ? static_cast<double>(ran) / summary.wall_time_s : 0.0,
+               counts.empty() ? "none" : counts);
+  if (summary.interrupted) {
+    spdlog::warn("stopped before the end; {} holds the {} finished runs; run the same command to continue", out,
+                 summary.runs_done);
+    return 128 + (g_signal != 0 ? static_cast<int>(g_signal) : SIGINT);
+  }
+  spdlog::info("wrote {}", out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -343,6 +423,21 @@ int main(int argc, char** argv) {
   bool static_example = false;
   example->add_flag("--static", static_example, "print the static beam example (a tip load, no walls) instead");
 
+  std::string study_path, study_out;
+  int threads = 0;
+  bool fresh = false;
+  double snapshot_s = 60.0;
+  auto* sweep = app.add_subcommand("sweep", "Run a sensitivity study of many insertions in parallel (no study: the built-in study)");
+  sweep->add_option("study", study_path, "study file (TOML)");
+  sweep->add_option("-o,--output", study_out, "output HDF5 file (default: the study's 'output', or its name with .h5)");
+  sweep->add_option("-j,--threads", threads, "worker threads (default: one per core)")->check(CLI::NonNegativeNumber);
+  sweep->add_flag("--fresh", fresh, "start again: discard the journal of an unfinished run of this study");
+  sweep->add_option("--snapshot-s", snapshot_s, "rewrite the HDF5 file from the journal this often, in s (default 60)")
+      ->check(CLI::PositiveNumber);
+  sweep->add_flag("-q,--quiet", quiet, "print only warnings, errors and no progress");
+
+  auto* example_study = app.add_subcommand("example-study", "Print the built-in study, to start a study file from");
+
   CLI11_PARSE(app, argc, argv);
   spdlog::set_pattern("%^[%l]%$ %v");
   if (quiet) spdlog::set_level(spdlog::level::warn);
@@ -351,6 +446,11 @@ int main(int argc, char** argv) {
     std::cout << (static_example ? cisim::default_scene_toml() : cisim::default_insertion_toml());
     return 0;
   }
+  if (*example_study) {
+    std::cout << cisim::default_study_toml();
+    return 0;
+  }
   if (*geometry) return run_geometry(geometry_scene, geometry_out);
+  if (*sweep) return run_sweep(study_path, study_out, threads, quiet, fresh, snapshot_s);
   return run_scene(scene_path, out_path);
 }

@@ -240,8 +240,9 @@ void create_dataset(hid_t file, const std::string& file_path, const std::string&
   Handle dataset = take(H5Dcreate2(file, path.c_str(), file_type, space.get(), H5P_DEFAULT,
                                    dcpl.get(), H5P_DEFAULT),
                         site, "cannot create dataset");
-  // H5Dwrite refuses a null buffer, which an empty std::vector may hand out.
-  if (element_count(dims) > 0) {
+  // H5Dwrite refuses a null buffer, which an empty std::vector may hand out; a null `data`
+  // leaves the dataset to be filled later (create_rows).
+  if (element_count(dims) > 0 && data != nullptr) {
     ok(H5Dwrite(dataset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), site,
        "cannot write dataset");
   }
@@ -419,6 +420,70 @@ void Writer::write(const std::string& dataset_path, const std::vector<int>& valu
                  {static_cast<hsize_t>(values.size())}, units);
 }
 
+void Writer::write(const std::string& dataset_path, const std::vector<std::int64_t>& values,
+                   const std::string& units) {
+  create_dataset(file_id(), temp_path_, dataset_path, H5T_STD_I64LE, H5T_NATIVE_INT64, values.data(),
+                 {static_cast<hsize_t>(values.size())}, units);
+}
+
+void Writer::write(const std::string& dataset_path, const std::vector<std::uint64_t>& values,
+                   const std::string& units) {
+  create_dataset(file_id(), temp_path_, dataset_path, H5T_STD_U64LE, H5T_NATIVE_UINT64, values.data(),
+                 {static_cast<hsize_t>(values.size())}, units);
+}
+
+void Writer::write(const std::string& dataset_path, const std::vector<std::string>& values,
+                   const std::string& units) {
+  const Site site = object_site(temp_path_, normalise(dataset_path));
+  Handle type = vlen_string_type(site);
+  std::vector<const char*> pointers;
+  pointers.reserve(values.size());
+  for (const std::string& v : values) pointers.push_back(v.c_str());
+  create_dataset(file_id(), temp_path_, dataset_path, type.get(), type.get(), pointers.data(),
+                 {static_cast<hsize_t>(values.size())}, units);
+}
+
+void Writer::create_rows(const std::string& dataset_path, std::size_t rows, std::size_t cols,
+                         const std::string& units, bool integer) {
+  std::vector<hsize_t> dims{static_cast<hsize_t>(rows)};
+  if (cols > 0) dims.push_back(static_cast<hsize_t>(cols));
+  create_dataset(file_id(), temp_path_, dataset_path, integer ? H5T_STD_I32LE : H5T_IEEE_F64LE,
+                 integer ? H5T_NATIVE_INT : H5T_NATIVE_DOUBLE, nullptr, dims, units);
+}
+
+void Writer::write_rows_of(const std::string& dataset_path, std::size_t first, std::size_t count,
+                           hid_t mem_type, const void* data) {
+  if (count == 0) return;
+  const hid_t file = file_id();
+  const std::string path = normalise(dataset_path);
+  const Site site = object_site(temp_path_, path);
+  Handle dataset = open_dataset(file, temp_path_, path);
+  Handle file_space = take(H5Dget_space(dataset.get()), site, "cannot get dataspace of");
+  const int rank = H5Sget_simple_extent_ndims(file_space.get());
+  std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(rank, 1)), 1);
+  ok(H5Sget_simple_extent_dims(file_space.get(), dims.data(), nullptr), site, "cannot get dimensions of");
+  std::vector<hsize_t> start(dims.size(), 0), block = dims;
+  start[0] = static_cast<hsize_t>(first);
+  block[0] = static_cast<hsize_t>(count);
+  if (start[0] + block[0] > dims[0]) fail(site, fmt::format("rows {}..{} lie outside", first, first + count));
+  ok(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, block.data(), nullptr),
+     site, "cannot select rows of");
+  Handle mem_space = take(H5Screate_simple(static_cast<int>(block.size()), block.data(), nullptr), site,
+                          "cannot create dataspace for");
+  ok(H5Dwrite(dataset.get(), mem_type, mem_space.get(), file_space.get(), H5P_DEFAULT, data), site,
+     "cannot write rows of");
+}
+
+void Writer::write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
+                        const double* row_major_data) {
+  write_rows_of(dataset_path, first, count, H5T_NATIVE_DOUBLE, row_major_data);
+}
+
+void Writer::write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
+                        const int* row_major_data) {
+  write_rows_of(dataset_path, first, count, H5T_NATIVE_INT, row_major_data);
+}
+
 void Writer::write_matrix(const std::string& dataset_path, const double* row_major_data,
                           std::size_t rows, std::size_t cols, const std::string& units) {
   create_dataset(file_id(), temp_path_, dataset_path, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
@@ -483,6 +548,31 @@ std::vector<double> Reader::read(const std::string& dataset_path) const {
 
 std::vector<int> Reader::read_int(const std::string& dataset_path) const {
   return read_all<int>(file_.get(), path_, dataset_path, H5T_NATIVE_INT);
+}
+
+std::vector<std::int64_t> Reader::read_int64(const std::string& dataset_path) const {
+  return read_all<std::int64_t>(file_.get(), path_, dataset_path, H5T_NATIVE_INT64);
+}
+
+std::vector<std::string> Reader::read_strings(const std::string& dataset_path) const {
+  silence_errors();
+  const std::string path = normalise(dataset_path);
+  const Site site = object_site(path_, path);
+  Handle dataset = open_dataset(file_.get(), path_, path);
+  Handle space = take(H5Dget_space(dataset.get()), site, "cannot get dataspace of");
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (n < 0) fail(site, "cannot count elements of");
+  Handle type = vlen_string_type(site);
+  std::vector<char*> pointers(static_cast<std::size_t>(n), nullptr);
+  if (n > 0) {
+    ok(H5Dread(dataset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), site,
+       "cannot read dataset");
+  }
+  std::vector<std::string> out;
+  out.reserve(pointers.size());
+  for (char* p : pointers) out.emplace_back(p != nullptr ? p : "");
+  if (n > 0) H5Dvlen_reclaim(type.get(), space.get(), H5P_DEFAULT, pointers.data());
+  return out;
 }
 
 std::vector<std::size_t> Reader::shape(const std::string& dataset_path) const {

@@ -68,9 +68,30 @@ class Writer {
   /// Writes a 1-D int32 dataset.
   void write(const std::string& dataset_path, const std::vector<int>& values,
              const std::string& units);
+  /// Writes a 1-D int64 dataset.
+  void write(const std::string& dataset_path, const std::vector<std::int64_t>& values,
+             const std::string& units);
+  /// Writes a 1-D uint64 dataset.
+  void write(const std::string& dataset_path, const std::vector<std::uint64_t>& values,
+             const std::string& units);
+  /// Writes a 1-D dataset of variable-length UTF-8 strings.
+  void write(const std::string& dataset_path, const std::vector<std::string>& values,
+             const std::string& units);
   /// Writes a rows x cols float64 dataset from row-major (C order) data.
   void write_matrix(const std::string& dataset_path, const double* row_major_data,
                     std::size_t rows, std::size_t cols, const std::string& units);
+
+  /// Creates a rows x cols float64 (or, with `integer`, int32) dataset to be filled row block
+  /// by row block with write_rows (cols = 0: a 1-D dataset of `rows`); chunked and compressed
+  /// like the others, so that streaming data in never needs it all in memory.
+  void create_rows(const std::string& dataset_path, std::size_t rows, std::size_t cols,
+                   const std::string& units, bool integer = false);
+  /// Writes `count` rows starting at row `first` of a dataset made by create_rows (float64).
+  void write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
+                  const double* row_major_data);
+  /// Writes `count` rows starting at row `first` of a dataset made by create_rows (int32).
+  void write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
+                  const int* row_major_data);
 
   /// Sets a variable-length UTF-8 string attribute (any size) on a group or dataset,
   /// creating the object as a group if it does not exist yet; replaces an existing one.
@@ -96,6 +117,9 @@ class Writer {
 
  private:
   Writer(std::string final_path, std::string temp_path, Handle file);
+  /// Writes a block of rows of any memory type into an existing dataset.
+  void write_rows_of(const std::string& dataset_path, std::size_t first, std::size_t count,
+                     hid_t mem_type, const void* data);
   /// The open file id; throws if the writer was committed or moved from.
   hid_t file_id() const;
   /// Removes the temporary file unless committed; never throws.
@@ -117,6 +141,10 @@ class Reader {
   std::vector<double> read(const std::string& dataset_path) const;
   /// A dataset of any rank converted to int and flattened in C order.
   std::vector<int> read_int(const std::string& dataset_path) const;
+  /// A dataset of any rank converted to int64 and flattened in C order.
+  std::vector<std::int64_t> read_int64(const std::string& dataset_path) const;
+  /// A 1-D dataset of strings (variable-length).
+  std::vector<std::string> read_strings(const std::string& dataset_path) const;
   /// The dataset's dimensions (empty for a scalar dataset).
   std::vector<std::size_t> shape(const std::string& dataset_path) const;
   /// A string attribute, variable- or fixed-length.

@@ -1,0 +1,29 @@
+#pragma once
+/// @file edit_distance.hpp
+/// @brief Levenshtein distance, for "did you mean" suggestions in scene and study files.
+
+#include <algorithm>
+#include <cstddef>
+#include <string_view>
+#include <vector>
+
+namespace cisim {
+
+/// How many one-character edits (insert, delete, substitute) turn a into b.
+inline std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above_cell = row[j];
+      const std::size_t substitute = diagonal + (a[i - 1] == b[j - 1] ? 0 : 1);
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, substitute});
+      diagonal = above_cell;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace cisim

@@ -1,0 +1,142 @@
+/// @file design.cpp
+/// @brief Grid, Monte Carlo, Latin hypercube and Sobol designs, and the run plan.
+
+#include "studies/design/design.hpp"
+
+#include <boost/math/distributions/normal.hpp>
+#include <boost/random/sobol.hpp>
+#include <pcg_random.hpp>
+
+#include <cmath>
+#include <numeric>
+
+namespace cisim {
+namespace {
+
+/// Streams of a study: design cells and runs use disjoint index ranges.
+constexpr std::uint64_t kCellStreams = 1ull << 62;
+constexpr std::uint64_t kPermutationStreams = 3ull << 61;
+
+/// SplitMix64's finaliser: a bijective 64-bit mix.
+std::uint64_t mix64(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
+/// A double strictly inside (0, 1) from the generator's top 53 bits.
+double open_unit(pcg64& rng) {
+  const std::uint64_t bits = rng() >> 11;
+  return (static_cast<double>(bits) + 0.5) * 0x1.0p-53;
+}
+
+/// The generator of stream `index`.
+pcg64 stream(std::uint64_t study_seed, std::uint64_t index) { return pcg64(stream_seed(study_seed, index)); }
+
+/// Rounds integer keys.
+double as_key_value(const ParameterSpec& p, double x) { return p.integer ? std::round(x) : x; }
+
+/// Grid: the product of the values, the last parameter fastest.
+std::vector<double> grid_points(const StudySpec& study) {
+  const std::size_t dims = study.parameters.size();
+  const std::size_t cells = static_cast<std::size_t>(study.samples);
+  std::vector<double> points(cells * dims);
+  for (std::size_t c = 0; c < cells; ++c) {
+    std::size_t rest = c;
+    for (std::size_t j = dims; j-- > 0;) {
+      const auto& values = study.parameters[j].values;
+      points[c * dims + j] = values[rest % values.size()];
+      rest /= values.size();
+    }
+  }
+  return points;
+}
+
+/// Probabilities u in (0, 1)^dims per cell for the random designs.
+std::vector<double> unit_points(const StudySpec& study) {
+  const std::size_t dims = study.parameters.size();
+  const std::size_t cells = static_cast<std::size_t>(study.samples);
+  std::vector<double> u(cells * dims);
+  if (study.design == DesignKind::sobol) {
+    boost::random::sobol_engine<std::uint32_t, 32> sobol(dims);
+    sobol.discard(dims);  // the origin: its normal quantiles would be infinite
+    for (double& x : u) x = static_cast<double>(sobol()) * 0x1.0p-32;
+    return u;
+  }
+  for (std::size_t c = 0; c < cells; ++c) {
+    pcg64 rng = stream(study.seed, kCellStreams + c);
+    for (std::size_t j = 0; j < dims; ++j) u[c * dims + j] = open_unit(rng);
+  }
+  if (study.design == DesignKind::latin_hypercube) {
+    // Stratum perm[c] of cells equally likely strata, at the cell's own offset inside it.
+    for (std::size_t j = 0; j < dims; ++j) {
+      std::vector<std::uint64_t> perm(cells);
+      std::iota(perm.begin(), perm.end(), 0);
+      pcg64 rng = stream(study.seed, kPermutationStreams + j);
+      for (std::size_t i = cells; i-- > 1;) std::swap(perm[i], perm[rng(static_cast<std::uint64_t>(i + 1))]);
+      for (std::size_t c = 0; c < cells; ++c) {
+        u[c * dims + j] = (static_cast<double>(perm[c]) + u[c * dims + j]) / static_cast<double>(cells);
+      }
+    }
+  }
+  return u;
+}
+
+}  // namespace
+
+std::uint64_t stream_seed(std::uint64_t study_seed, std::uint64_t index) {
+  return mix64(mix64(study_seed) ^ (index * 0x9e3779b97f4a7c15ull + 0x632be59bd9b4e019ull));
+}
+
+double quantile(const ParameterSpec& p, double u) {
+  switch (p.distribution) {
+    case Distribution::uniform: return p.min + u * (p.max - p.min);
+    case Distribution::normal:
+      return boost::math::quantile(boost::math::normal_distribution<double>(p.mean, p.sd), u);
+    case Distribution::log_normal:
+      return p.median * std::exp(p.sigma * boost::math::quantile(boost::math::normal_distribution<double>(), u));
+  }
+  return std::nan("");
+}
+
+std::vector<double> design_points(const StudySpec& study) {
+  if (study.design == DesignKind::grid) return grid_points(study);
+  std::vector<double> points = unit_points(study);
+  const std::size_t dims = study.parameters.size();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const ParameterSpec& p = study.parameters[i % dims];
+    points[i] = as_key_value(p, quantile(p, points[i]));
+  }
+  return points;
+}
+
+std::vector<RunPlan> plan_runs(const StudySpec& study) {
+  const std::vector<double> points = design_points(study);
+  const std::size_t dims = study.parameters.size();
+  const int reps = study.repetitions.count;
+  ParameterSpec unit_normal;
+  unit_normal.distribution = Distribution::normal;
+  unit_normal.sd = 1.0;
+  std::vector<RunPlan> runs;
+  runs.reserve(static_cast<std::size_t>(study.samples) * static_cast<std::size_t>(reps));
+  for (std::int64_t cell = 0; cell < study.samples; ++cell) {
+    for (int r = 0; r < reps; ++r) {
+      RunPlan run;
+      run.run_id = cell * reps + r;
+      run.cell = cell;
+      run.repetition = r;
+      run.seed = stream_seed(study.seed, static_cast<std::uint64_t>(run.run_id));
+      run.values.assign(points.begin() + cell * static_cast<std::int64_t>(dims),
+                        points.begin() + (cell + 1) * static_cast<std::int64_t>(dims));
+      if (study.repetitions.tool_tilt_sd_deg > 0.0) {
+        pcg64 rng(run.seed);
+        run.tilt_deg = std::abs(quantile(unit_normal, open_unit(rng))) * study.repetitions.tool_tilt_sd_deg;
+        run.tilt_direction_deg = 360.0 * open_unit(rng);
+      }
+      runs.push_back(std::move(run));
+    }
+  }
+  return runs;
+}
+
+}  // namespace cisim

@@ -1,0 +1,42 @@
+#pragma once
+/// @file design.hpp
+/// @brief Plans a study into runs: the design points (cells), each repeated, each run with its
+/// own seed and tool tilt. Everything derives from (study seed, index), never from a thread or a
+/// clock, so the plan is the same on every machine and for any number of threads.
+
+#include "studies/design/study.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace cisim {
+
+/// One run of a study.
+struct RunPlan {
+  std::int64_t run_id = 0;     ///< 0 .. runs - 1; cell * repetitions + repetition
+  std::int64_t cell = 0;       ///< the design point
+  int repetition = 0;
+  std::uint64_t seed = 0;      ///< the run's random stream (from the study seed and run_id)
+  std::vector<double> values;  ///< one per study parameter, in the key's unit (integers rounded)
+  double tilt_deg = 0.0;       ///< the tool axis tilt of this repetition
+  double tilt_direction_deg = 0.0;
+};
+
+/// The design points: cells x parameters values, row-major (cell c, parameter j at c * P + j).
+/// Grid: the product of the values, the last parameter varying fastest. Monte Carlo: each cell
+/// drawn from its own stream. Latin hypercube: each parameter's range cut into `samples` equally
+/// likely strata, each used once, in a random order per parameter. Sobol: the first `samples`
+/// points of the Sobol sequence after the origin, mapped through each distribution's quantile.
+std::vector<double> design_points(const StudySpec& study);
+
+/// Every run of the study, in run_id order.
+std::vector<RunPlan> plan_runs(const StudySpec& study);
+
+/// The 64-bit seed of stream `index` of a study seeded `study_seed` (SplitMix64 finalisers, so
+/// that neighbouring indices give unrelated streams).
+std::uint64_t stream_seed(std::uint64_t study_seed, std::uint64_t index);
+
+/// The value of a parameter's distribution at probability u in (0, 1) (its quantile).
+double quantile(const ParameterSpec& parameter, double u);
+
+}  // namespace cisim

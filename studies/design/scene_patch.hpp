@@ -1,0 +1,51 @@
+#pragma once
+/// @file scene_patch.hpp
+/// @brief A run's scene: the study's base scene with the run's values set at their paths, read
+/// by the same parser and checks as a scene file.
+
+#include "engine/scene/scene.hpp"
+
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace cisim {
+
+struct ParameterSpec;
+
+/// The base scene, parsed once; hands out copies with values changed.
+class ScenePatcher {
+ public:
+  /// Parses the resolved base scene text; `source_name` names it in messages.
+  ScenePatcher(const std::string& base_scene_toml, const std::string& source_name);
+  ~ScenePatcher();
+  ScenePatcher(ScenePatcher&&) noexcept;
+  ScenePatcher& operator=(ScenePatcher&&) noexcept;
+
+  /// Every numeric key of the base scene, as the dotted path a study names it by.
+  std::vector<std::string> numeric_paths() const;
+  /// Whether `path` names a number in the base scene; `integer` says whether it is an integer.
+  bool has_number(const std::string& path, bool* integer = nullptr) const;
+  /// The base scene's value at `path` (which has_number).
+  double number(const std::string& path) const;
+
+  /// The scene with `values[i]` at `parameters[i].path` (integers rounded) and the insertion
+  /// axis tilted by `tilt_deg` toward direction `tilt_direction_deg` about it; throws
+  /// SceneError (named `run_name`) when a value is refused.
+  BeamScene scene(std::span<const ParameterSpec> parameters, std::span<const double> values,
+                  double tilt_deg, double tilt_direction_deg, const std::string& run_name) const;
+
+ private:
+  struct Base;
+  std::unique_ptr<Base> base_;
+};
+
+/// The insertion angle and azimuth (deg) after tilting the axis of (angle_deg, azimuth_deg) by
+/// tilt_deg toward tilt_direction_deg (0: toward larger angle, 90: toward larger azimuth);
+/// the angle is capped at 89 deg, and an axis that crosses the entry tangent comes out with a
+/// positive angle and the opposite azimuth.
+void tilt_insertion_axis(double angle_deg, double azimuth_deg, double tilt_deg, double tilt_direction_deg,
+                         double& tilted_angle_deg, double& tilted_azimuth_deg);
+
+}  // namespace cisim
