@@ -17,8 +17,13 @@ add_executable(cisim_tests
   validation/test_beam_validation.cpp
   validation/test_contact_validation.cpp
   studies/test_cli.cpp
+  studies/design/test_design.cpp
+  studies/design/test_study_toml.cpp
+  studies/runner/test_journal.cpp
+  studies/runner/test_sweep.cpp
+  studies/stats/test_statistics.cpp
 )
-target_link_libraries(cisim_tests PRIVATE cisim_io cisim_engine cisim_kernels Catch2::Catch2WithMain
+target_link_libraries(cisim_tests PRIVATE cisim_studies cisim_io cisim_engine cisim_kernels Catch2::Catch2WithMain
                                           TBB::tbb)
 target_compile_definitions(cisim_tests PRIVATE
   CISIM_EXE="$<TARGET_FILE:cisim>"

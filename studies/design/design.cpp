@@ -58,8 +58,8 @@ std::vector<double> unit_points(const StudySpec& study) {
   const std::size_t cells = static_cast<std::size_t>(study.samples);
   std::vector<double> u(cells * dims);
   if (study.design == DesignKind::sobol) {
+    // Boost's sequence starts after the origin (whose normal quantiles would be infinite).
     boost::random::sobol_engine<std::uint32_t, 32> sobol(dims);
-    sobol.discard(dims);  // the origin: its normal quantiles would be infinite
     for (double& x : u) x = static_cast<double>(sobol()) * 0x1.0p-32;
     return u;
   }

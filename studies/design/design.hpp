@@ -26,7 +26,7 @@ struct RunPlan {
 /// Grid: the product of the values, the last parameter varying fastest. Monte Carlo: each cell
 /// drawn from its own stream. Latin hypercube: each parameter's range cut into `samples` equally
 /// likely strata, each used once, in a random order per parameter. Sobol: the first `samples`
-/// points of the Sobol sequence after the origin, mapped through each distribution's quantile.
+/// points of the Sobol sequence (Joe-Kuo directions) after the origin, mapped through each distribution's quantile.
 std::vector<double> design_points(const StudySpec& study);
 
 /// Every run of the study, in run_id order.

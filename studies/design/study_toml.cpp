@@ -99,7 +99,9 @@ void check_keys(const toml::table& table, std::initializer_list<std::string_view
       if (edit_distance(name, candidate) <= 2) hint = fmt::format(" (did you mean '{}'?)", candidate);
     std::string keys;
     for (std::string_view candidate : allowed) keys += (keys.empty() ? "" : ", ") + std::string(candidate);
-    fail(src, &node, path.empty() ? std::string(name) : path + "." + std::string(name),
+    const toml::source_position at = key.source().begin;
+    throw SceneError(src.name, static_cast<int>(at.line), static_cast<int>(at.column),
+         path.empty() ? std::string(name) : path + "." + std::string(name),
          fmt::format("unknown key{}; a study {} accepts: {}", hint, path.empty() ? "file" : "[" + path + "]", keys));
   }
 }

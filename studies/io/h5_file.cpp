@@ -628,6 +628,23 @@ std::int64_t Reader::read_int64_attribute(const std::string& object_path,
                                              H5T_NATIVE_INT64);
 }
 
+namespace {
+/// H5Ovisit callback collecting dataset paths.
+herr_t collect_dataset(hid_t, const char* name, const H5O_info_t* info, void* out) {
+  if (info->type == H5O_TYPE_DATASET) static_cast<std::vector<std::string>*>(out)->push_back(std::string("/") + name);
+  return 0;
+}
+}  // namespace
+
+std::vector<std::string> Reader::datasets() const {
+  silence_errors();
+  std::vector<std::string> out;
+  ok(H5Ovisit(file_.get(), H5_INDEX_NAME, H5_ITER_INC, collect_dataset, &out), Site{path_, ""},
+     "cannot list the datasets of");
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 bool Reader::exists(const std::string& path) const {
   silence_errors();
   return path_exists(file_.get(), normalise(path));

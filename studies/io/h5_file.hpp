@@ -153,6 +153,8 @@ class Reader {
   double read_double_attribute(const std::string& object_path, const std::string& name) const;
   /// A numeric scalar attribute converted to int64.
   std::int64_t read_int64_attribute(const std::string& object_path, const std::string& name) const;
+  /// The absolute paths of every dataset in the file, sorted.
+  std::vector<std::string> datasets() const;
   /// Whether a group or dataset exists at `path` (every component is checked).
   bool exists(const std::string& path) const;
   /// Whether the object exists and carries the attribute `name`.

@@ -1,0 +1,186 @@
+/// @file test_design.cpp
+/// @brief Study designs: grid order, reproducible random designs, Latin hypercube strata, Sobol
+/// points, distribution quantiles, and the tool tilt of repetitions.
+
+#include "studies/design/design.hpp"
+#include "studies/design/scene_patch.hpp"
+#include "studies/design/study.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+using namespace cisim;
+
+namespace {
+
+/// A study over the built-in insertion with the given design and parameter tables.
+StudySpec study(const std::string& head, const std::string& parameters) {
+  return parse_study_text(head + "\n" + parameters, "test-study.toml");
+}
+
+const std::string kUniformAngleFriction = R"(
+[[parameter]]
+path = "insertion.angle_deg"
+distribution = "uniform"
+min = 0.0
+max = 80.0
+[[parameter]]
+path = "contact.friction"
+distribution = "normal"
+mean = 0.3
+sd = 0.05
+)";
+
+}  // namespace
+
+TEST_CASE("a grid is the product of its values, the last parameter fastest, each cell repeated", "[studies][design]") {
+  const StudySpec s = study("[repetitions]\ncount = 3", R"(
+[[parameter]]
+path = "insertion.angle_deg"
+range = [0.0, 85.0, 5.0]
+[[parameter]]
+path = "contact.friction"
+values = [0.05, 0.1, 0.2, 0.3, 0.45, 0.6]
+)");
+  const auto runs = plan_runs(s);
+  REQUIRE(s.samples == 18 * 6);
+  REQUIRE(runs.size() == 18u * 6u * 3u);
+  CHECK(runs[0].values == std::vector<double>{0.0, 0.05});
+  CHECK(runs[3].values == std::vector<double>{0.0, 0.1});   // next cell: friction moves first
+  CHECK(runs[3 * 6].values == std::vector<double>{5.0, 0.05});
+  CHECK(runs.back().values == std::vector<double>{85.0, 0.6});  // the range ends exactly on 85
+  CHECK(runs[7].cell == 2);
+  CHECK(runs[7].repetition == 1);
+  std::set<std::uint64_t> seeds;
+  for (const auto& r : runs) seeds.insert(r.seed);
+  CHECK(seeds.size() == runs.size());  // every run has its own stream
+}
+
+TEST_CASE("a random design is the same every time and changes with the study seed", "[studies][design]") {
+  const StudySpec a = study("design = \"monte_carlo\"\nsamples = 200\nseed = 5", kUniformAngleFriction);
+  const StudySpec b = study("design = \"monte_carlo\"\nsamples = 200\nseed = 5", kUniformAngleFriction);
+  const StudySpec c = study("design = \"monte_carlo\"\nsamples = 200\nseed = 6", kUniformAngleFriction);
+  const auto pa = design_points(a), pb = design_points(b), pc = design_points(c);
+  CHECK(pa == pb);
+  CHECK(pa != pc);
+  // The draws follow their distributions: uniform on [0, 80] (mean 40, sd 23.1), normal (0.3, 0.05).
+  double angle_sum = 0.0, friction_sum = 0.0, friction_sq = 0.0, angle_min = 1e9, angle_max = -1e9;
+  for (std::size_t i = 0; i < 200; ++i) {
+    angle_sum += pa[2 * i];
+    angle_min = std::min(angle_min, pa[2 * i]);
+    angle_max = std::max(angle_max, pa[2 * i]);
+    friction_sum += pa[2 * i + 1];
+    friction_sq += pa[2 * i + 1] * pa[2 * i + 1];
+  }
+  const double friction_mean = friction_sum / 200.0;
+  const double friction_sd = std::sqrt(friction_sq / 200.0 - friction_mean * friction_mean);
+  CHECK(angle_min >= 0.0);
+  CHECK(angle_max <= 80.0);
+  CHECK(angle_sum / 200.0 == Approx(40.0).margin(4.0 * 23.1 / std::sqrt(200.0)));
+  CHECK(friction_mean == Approx(0.3).margin(4.0 * 0.05 / std::sqrt(200.0)));
+  CHECK(friction_sd == Approx(0.05).epsilon(0.25));
+}
+
+TEST_CASE("a Latin hypercube uses each of its strata exactly once per parameter", "[studies][design]") {
+  const StudySpec s = study("design = \"latin_hypercube\"\nsamples = 50", R"(
+[[parameter]]
+path = "insertion.angle_deg"
+distribution = "uniform"
+min = 0.0
+max = 50.0
+[[parameter]]
+path = "contact.friction"
+distribution = "uniform"
+min = 0.0
+max = 1.0
+)");
+  const auto p = design_points(s);
+  std::set<int> angle_strata, friction_strata;
+  for (std::size_t i = 0; i < 50; ++i) {
+    angle_strata.insert(static_cast<int>(std::floor(p[2 * i])));              // strata 1 deg wide
+    friction_strata.insert(static_cast<int>(std::floor(p[2 * i + 1] * 50.0)));  // strata 0.02 wide
+  }
+  CHECK(angle_strata.size() == 50u);
+  CHECK(friction_strata.size() == 50u);
+}
+
+TEST_CASE("a Sobol design is the Sobol sequence after its origin", "[studies][design]") {
+  const StudySpec s = study("design = \"sobol\"\nsamples = 4", R"(
+[[parameter]]
+path = "insertion.angle_deg"
+distribution = "uniform"
+min = 0.0
+max = 80.0
+[[parameter]]
+path = "contact.friction"
+distribution = "uniform"
+min = 0.0
+max = 1.0
+)");
+  const auto p = design_points(s);
+  // The first Sobol points after (0, 0) in two dimensions: (1/2, 1/2), (3/4, 1/4), (1/4, 3/4), (3/8, 3/8).
+  const double expected[8] = {40.0, 0.5, 60.0, 0.25, 20.0, 0.75, 30.0, 0.375};
+  for (int i = 0; i < 8; ++i) CHECK(p[i] == Approx(expected[i]).margin(1e-12));
+}
+
+TEST_CASE("quantiles: uniform, normal and log-normal", "[studies][design]") {
+  ParameterSpec p;
+  p.distribution = Distribution::uniform;
+  p.min = 2.0;
+  p.max = 6.0;
+  CHECK(quantile(p, 0.25) == Approx(3.0));
+  p.distribution = Distribution::normal;
+  p.mean = 1.0;
+  p.sd = 2.0;
+  CHECK(quantile(p, 0.5) == Approx(1.0));
+  CHECK(quantile(p, 0.975) == Approx(1.0 + 2.0 * 1.959964).epsilon(1e-6));
+  p.distribution = Distribution::log_normal;
+  p.median = 250.0;
+  p.sigma = 0.2;
+  CHECK(quantile(p, 0.5) == Approx(250.0));
+  CHECK(quantile(p, 0.8413447) == Approx(250.0 * std::exp(0.2)).epsilon(1e-6));
+}
+
+TEST_CASE("a tool tilt moves the insertion axis by the tilt angle", "[studies][design]") {
+  // The angle between the two axes, in the entry frame where a = (cos t, -sin t cos p, -sin t sin p).
+  auto axis = [](double t_deg, double p_deg) {
+    const double t = t_deg * M_PI / 180.0, p = p_deg * M_PI / 180.0;
+    return std::array<double, 3>{std::cos(t), -std::sin(t) * std::cos(p), -std::sin(t) * std::sin(p)};
+  };
+  for (double angle : {0.0, 10.0, 45.0, 85.0}) {
+    for (double direction : {0.0, 90.0, 200.0}) {
+      double a2 = 0.0, z2 = 0.0;
+      tilt_insertion_axis(angle, 30.0, 2.0, direction, a2, z2);
+      const auto u = axis(angle, 30.0), v = axis(a2, z2);
+      const double between = std::acos(std::clamp(u[0] * v[0] + u[1] * v[1] + u[2] * v[2], -1.0, 1.0)) * 180.0 / M_PI;
+      if (angle + 2.0 <= 89.0) CHECK(between == Approx(2.0).epsilon(1e-9));
+      CHECK(a2 >= 0.0);
+      CHECK(a2 <= 89.0);
+    }
+  }
+  double a = 0.0, z = 0.0;
+  tilt_insertion_axis(30.0, 0.0, 2.0, 0.0, a, z);  // toward a larger angle, same azimuth
+  CHECK(a == Approx(32.0));
+  CHECK(z == Approx(0.0).margin(1e-9));
+}
+
+TEST_CASE("repetitions of a cell share its values and differ only by their tilt", "[studies][design]") {
+  const StudySpec s = study("[repetitions]\ncount = 4\ntool_tilt_sd_deg = 1.0", R"(
+[[parameter]]
+path = "contact.friction"
+values = [0.1, 0.2]
+)");
+  const auto runs = plan_runs(s);
+  REQUIRE(runs.size() == 8u);
+  double tilt_sum = 0.0;
+  for (int r = 0; r < 4; ++r) {
+    CHECK(runs[r].values == runs[0].values);
+    tilt_sum += runs[r].tilt_deg;
+  }
+  CHECK(runs[0].tilt_deg != runs[1].tilt_deg);
+  CHECK(tilt_sum > 0.0);
+  CHECK(tilt_sum < 4.0 * 4.0);  // |N(0, 1 deg)|: 4 sd would be very unlikely
+}

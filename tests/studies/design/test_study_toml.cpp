@@ -1,0 +1,102 @@
+/// @file test_study_toml.cpp
+/// @brief Study files: the built-in study, and refusals that name the file, line and key.
+
+#include "studies/design/scene_patch.hpp"
+#include "studies/design/study.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <string>
+
+using namespace cisim;
+
+namespace {
+
+/// The error parsing `text` raises (empty when it parses).
+std::string refusal(const std::string& text) {
+  try {
+    parse_study_text(text, "s.toml");
+  } catch (const SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("the built-in study: 18 angles x 6 frictions x 3 repetitions of the built-in insertion", "[studies][toml]") {
+  const StudySpec s = parse_study_text(default_study_toml(), "<built-in study>");
+  CHECK(s.design == DesignKind::grid);
+  CHECK(s.samples == 108);
+  CHECK(s.repetitions.count == 3);
+  CHECK(s.repetitions.tool_tilt_sd_deg == 1.0);
+  REQUIRE(s.parameters.size() == 2u);
+  CHECK(s.parameters[0].values.size() == 18u);
+  CHECK(s.parameters[0].values.back() == 85.0);
+  CHECK(s.parameters[1].path == "contact.friction");
+  CHECK(s.scene_source == "<built-in insertion>");
+  // The study's identity is its resolved form: parsing it again gives the same JSON.
+  CHECK(study_json(s) == study_json(parse_study_text(default_study_toml(), "<built-in study>")));
+}
+
+TEST_CASE("a study names scene keys by their path; integers stay integers", "[studies][toml]") {
+  const StudySpec s = parse_study_text(R"(
+[[parameter]]
+path = "implant.sections[0].youngs_modulus_MPa"
+values = [100.0, 250.0]
+[[parameter]]
+path = "implant.elements"
+values = [20, 40]
+)", "s.toml");
+  CHECK_FALSE(s.parameters[0].integer);
+  CHECK(s.parameters[1].integer);
+  const ScenePatcher patcher(s.base_scene_toml, "base");
+  const std::vector<double> values{100.0, 40.0};
+  const BeamScene scene = patcher.scene(s.parameters, values, 0.0, 0.0, "run");
+  CHECK(scene.implant.sections[0].youngs_modulus_MPa == 100.0);
+  CHECK(scene.implant.elements == 40);
+  CHECK(units_of_key("insertion.angle_deg") == "deg");
+  CHECK(units_of_key("implant.sections[0].youngs_modulus_MPa") == "MPa");
+  CHECK(units_of_key("insertion.speed_mm_s") == "mm/s");
+  CHECK(units_of_key("contact.friction") == "1");
+}
+
+TEST_CASE("bad study files are refused with the file, line and key", "[studies][toml]") {
+  SECTION("a misspelt scene path, with a suggestion") {
+    const std::string e = refusal("[[parameter]]\npath = \"insertion.angel_deg\"\nvalues = [1.0]\n");
+    CHECK_THAT(e, Catch::Contains("s.toml:2:8: parameter[0].path"));
+    CHECK_THAT(e, Catch::Contains("did you mean 'insertion.angle_deg'"));
+  }
+  SECTION("a grid value the scene refuses, naming the scene key and its range") {
+    const std::string e = refusal("\n[[parameter]]\npath = \"insertion.angle_deg\"\nvalues = [10.0, 95.0]\n");
+    CHECK_THAT(e, Catch::Contains("s.toml:2:1: parameter[0]"));
+    CHECK_THAT(e, Catch::Contains("insertion.angle_deg = 95"));
+  }
+  SECTION("an unknown key") {
+    CHECK_THAT(refusal("sead = 3\n"), Catch::Contains("s.toml:1:1: sead: unknown key (did you mean 'seed'?)"));
+  }
+  SECTION("a random design without samples") {
+    CHECK_THAT(refusal("design = \"sobol\"\n"), Catch::Contains("samples: missing"));
+  }
+  SECTION("a distribution that lacks its parameters") {
+    const std::string e = refusal("design = \"monte_carlo\"\nsamples = 4\n[[parameter]]\npath = \"contact.friction\"\ndistribution = \"normal\"\nmean = 0.2\n");
+    CHECK_THAT(e, Catch::Contains("needs mean and sd"));
+  }
+  SECTION("a negative range step") {
+    CHECK_THAT(refusal("[[parameter]]\npath = \"contact.friction\"\nrange = [0.0, 1.0, -0.1]\n"),
+               Catch::Contains("s.toml:3:9: parameter[0].range: the step must be > 0"));
+  }
+  SECTION("the same key twice") {
+    CHECK_THAT(refusal("[[parameter]]\npath = \"contact.friction\"\nvalues = [0.1]\n[[parameter]]\npath = \"contact.friction\"\nvalues = [0.2]\n"),
+               Catch::Contains("varied twice"));
+  }
+  SECTION("a NaN") {
+    CHECK_THAT(refusal("[[parameter]]\npath = \"contact.friction\"\nvalues = [nan]\n"), Catch::Contains("finite"));
+  }
+  SECTION("a missing base scene") {
+    CHECK_THAT(refusal("scene = \"/nonexistent/scene.toml\"\n"), Catch::Contains("the base scene is refused"));
+  }
+  SECTION("a fractional value for an integer key") {
+    CHECK_THAT(refusal("[[parameter]]\npath = \"implant.elements\"\nvalues = [20.5]\n"), Catch::Contains("is an integer"));
+  }
+}

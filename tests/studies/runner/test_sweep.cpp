@@ -1,0 +1,262 @@
+/// @file test_sweep.cpp
+/// @brief `cisim sweep` the way a user runs it: the same data for 1 and 2 threads, a study killed
+/// part-way (kill -9 and SIGTERM) that continues to the same data, failed runs recorded while the
+/// study goes on, and bad study files refused with nothing written.
+
+#include "studies/io/h5_file.hpp"
+#include "tests/support/cli_runner.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <string>
+#include <thread>
+
+using cisim::test::TempDir;
+
+namespace {
+
+/// Runs `cisim <args>` in `dir`; returns the exit code, the log in `log`.
+int cisim_in(const TempDir& dir, const std::string& args, std::string* log = nullptr) {
+  const std::string log_path = dir.file("sweep.log");
+  const std::string cmd = "cd '" + dir.path.string() + "' && '" + CISIM_EXE + "' " + args + " > '" + log_path + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  if (log != nullptr) {
+    std::ifstream in(log_path);
+    log->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/// 12 short insertions (to 6 mm, 20 elements): 2 frictions x 2 Newton limits x 3 tilted
+/// repetitions; a Newton limit of 1 fails once the implant meets the wall, so failures are in it too.
+const char* kStudy = R"(title = "test study"
+seed = 11
+[repetitions]
+count = 3
+tool_tilt_sd_deg = 0.5
+[[parameter]]
+path = "contact.friction"
+values = [0.1, 0.3]
+[[parameter]]
+path = "solver.max_iterations"
+values = [1, 30]
+[[parameter]]
+path = "insertion.target_depth_mm"
+values = [6.0]
+[[parameter]]
+path = "implant.elements"
+values = [20]
+)";
+
+/// Whether a dataset holds a wall-clock time (the one thing that differs between reruns).
+bool is_timing(const std::string& path) { return path.find("wall_time_s") != std::string::npos; }
+
+/// Every dataset of two study files is equal, bit for bit, except the run times.
+void require_same_data(const std::string& a, const std::string& b) {
+  const cisim::h5::Reader ra(a), rb(b);
+  const auto datasets = ra.datasets();
+  REQUIRE(datasets == rb.datasets());
+  REQUIRE(datasets.size() > 40u);
+  for (const std::string& d : datasets) {
+    if (is_timing(d)) continue;
+    INFO(d);
+    if (d == "/runs/summary/reason") {
+      CHECK(ra.read_strings(d) == rb.read_strings(d));
+      continue;
+    }
+    const auto va = ra.read(d), vb = rb.read(d);
+    REQUIRE(va.size() == vb.size());
+    // Bitwise: NaN == NaN here (memcmp), and 0.1 + 1e-17 != 0.1.
+    CHECK(std::memcmp(va.data(), vb.data(), va.size() * sizeof(double)) == 0);
+  }
+  CHECK(ra.read_string_attribute("/", "study_json") == rb.read_string_attribute("/", "study_json"));
+}
+
+/// Starts `cisim sweep` in the background; returns its pid.
+pid_t start_sweep(const TempDir& dir, const std::string& study, const std::string& out) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (::chdir(dir.path.c_str()) != 0) ::_exit(127);
+    const std::string log = dir.file("background.log");
+    std::freopen(log.c_str(), "w", stdout);
+    std::freopen(log.c_str(), "a", stderr);
+    ::execl(CISIM_EXE, CISIM_EXE, "sweep", study.c_str(), "-o", out.c_str(), "-j", "1", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  return pid;
+}
+
+/// Waits until the journal holds at least one finished run (its file passes the 32-byte header).
+bool wait_for_journal(const std::string& journal) {
+  for (int i = 0; i < 3000; ++i) {
+    std::error_code ec;
+    if (std::filesystem::exists(journal, ec) && std::filesystem::file_size(journal, ec) > 32) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST_CASE("a study's data are the same bit for bit on 1 and 2 threads", "[studies][sweep]") {
+  TempDir dir;
+  std::ofstream(dir.file("study.toml")) << kStudy;
+  std::string log;
+  REQUIRE(cisim_in(dir, "sweep study.toml -o one.h5 -j 1 -q", &log) == 0);
+  REQUIRE(cisim_in(dir, "sweep study.toml -o two.h5 -j 2", &log) == 0);
+  INFO(log);
+  CHECK_THAT(log, Catch::Contains("12 of 12 runs done"));
+  require_same_data(dir.file("one.h5"), dir.file("two.h5"));
+  const cisim::h5::Reader r(dir.file("two.h5"));
+  CHECK(r.read_string_attribute("/", "status") == "complete");
+  CHECK(r.read_int64_attribute("/", "runs_done") == 12);
+  CHECK_FALSE(std::filesystem::exists(dir.file("two.h5.journal")));  // removed once complete
+  // Run again: the file already holds the complete study, nothing runs.
+  REQUIRE(cisim_in(dir, "sweep study.toml -o two.h5", &log) == 0);
+  CHECK_THAT(log, Catch::Contains("already holds this study, complete"));
+}
+
+TEST_CASE("a study killed part-way continues where it stopped and ends with the same data", "[studies][sweep]") {
+  TempDir dir;
+  std::ofstream(dir.file("study.toml")) << kStudy;
+  REQUIRE(cisim_in(dir, "sweep study.toml -o reference.h5 -j 1 -q") == 0);
+
+  SECTION("kill -9") {
+    const pid_t pid = start_sweep(dir, "study.toml", "killed.h5");
+    REQUIRE(wait_for_journal(dir.file("killed.h5.journal")));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    REQUIRE(WIFSIGNALED(status));
+    // The crash leaves a readable file (the snapshot written at the start) and the journal.
+    {
+      const cisim::h5::Reader partial(dir.file("killed.h5"));
+      CHECK_THAT(partial.read_string_attribute("/", "status"), Catch::StartsWith("partial"));
+    }
+    REQUIRE(std::filesystem::exists(dir.file("killed.h5.journal")));
+    std::string log;
+    REQUIRE(cisim_in(dir, "sweep study.toml -o killed.h5 -j 2", &log) == 0);
+    INFO(log);
+    CHECK_THAT(log, Catch::Contains("continuing"));
+    require_same_data(dir.file("reference.h5"), dir.file("killed.h5"));
+  }
+  SECTION("SIGTERM: the runs under way finish, the file says partial, the exit code says why") {
+    const pid_t pid = start_sweep(dir, "study.toml", "stopped.h5");
+    REQUIRE(wait_for_journal(dir.file("stopped.h5.journal")));
+    ::kill(pid, SIGTERM);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    REQUIRE(WIFEXITED(status));
+    const int code = WEXITSTATUS(status);
+    const cisim::h5::Reader partial(dir.file("stopped.h5"));
+    const std::int64_t done = partial.read_int64_attribute("/", "runs_done");
+    if (done < 12) {  // it may have finished before the signal arrived
+      CHECK(code == 128 + SIGTERM);
+      CHECK_THAT(partial.read_string_attribute("/", "status"), Catch::Contains("run the same command to continue"));
+    }
+    REQUIRE(cisim_in(dir, "sweep study.toml -o stopped.h5 -j 1 -q") == 0);
+    require_same_data(dir.file("reference.h5"), dir.file("stopped.h5"));
+  }
+  // No run twice, none lost: run_id is 0..11 once each.
+  const cisim::h5::Reader r(dir.file("reference.h5"));
+  const auto ids = r.read_int64("/runs/summary/run_id");
+  CHECK(std::set<std::int64_t>(ids.begin(), ids.end()).size() == 12u);
+}
+
+TEST_CASE("failed runs are recorded with their reason and the study goes on", "[studies][sweep]") {
+  TempDir dir;
+  std::ofstream(dir.file("study.toml")) << kStudy;
+  std::string log;
+  REQUIRE(cisim_in(dir, "sweep study.toml -o out.h5 -q", &log) == 0);  // exit 0: the study ran
+  const cisim::h5::Reader r(dir.file("out.h5"));
+  const auto status = r.read_int("/runs/summary/status");
+  const auto reason = r.read_strings("/runs/summary/reason");
+  const auto iterations = r.read("/runs/params/solver.max_iterations");
+  REQUIRE(status.size() == 12u);
+  const int failed = 5;  // InsertionStatus::failed
+  int failures = 0;
+  for (std::size_t i = 0; i < status.size(); ++i) {
+    INFO(reason[i]);
+    CHECK(!reason[i].empty());
+    if (iterations[i] == 30.0) CHECK(status[i] != failed);
+    if (status[i] == failed) {
+      ++failures;
+      CHECK_THAT(reason[i], Catch::Contains("no equilibrium"));
+    }
+  }
+  CHECK(failures >= 3);
+  // The aggregate leaves failed runs out of the force statistics, and counts them in the rates.
+  const auto rate = r.read("/aggregate/outcome_rate/failed");
+  const auto count = r.read_int64("/aggregate/peak_wall_force_mN/count");
+  const auto runs = r.read_int64("/aggregate/runs");
+  for (std::size_t c = 0; c < rate.size(); ++c) {
+    CHECK(runs[c] == 3);
+    CHECK(static_cast<double>(count[c]) == Approx(3.0 * (1.0 - rate[c])));
+  }
+}
+
+TEST_CASE("a run whose sampled scene is refused fails alone; the others run", "[studies][sweep]") {
+  TempDir dir;
+  // Friction ~ N(0.02, 0.05): about a third of the draws are negative, which the scene refuses.
+  std::ofstream(dir.file("study.toml")) << R"(design = "monte_carlo"
+samples = 8
+seed = 4
+[[parameter]]
+path = "contact.friction"
+distribution = "normal"
+mean = 0.02
+sd = 0.05
+[[parameter]]
+path = "insertion.target_depth_mm"
+distribution = "uniform"
+min = 2.0
+max = 3.0
+)";
+  std::string log;
+  REQUIRE(cisim_in(dir, "sweep study.toml -q", &log) == 0);
+  const cisim::h5::Reader r(dir.file("study.h5"));
+  const auto friction = r.read("/runs/params/contact.friction");
+  const auto status = r.read_int("/runs/summary/status");
+  const auto reason = r.read_strings("/runs/summary/reason");
+  int refused = 0;
+  for (std::size_t i = 0; i < friction.size(); ++i) {
+    INFO(reason[i]);
+    if (friction[i] < 0.0) {
+      ++refused;
+      CHECK(status[i] == 5);
+      CHECK_THAT(reason[i], Catch::Contains("contact.friction"));
+    } else {
+      CHECK(status[i] == 0);  // complete: 2-3 mm is a free push
+    }
+  }
+  CHECK(refused >= 1);
+  CHECK(refused < 8);
+}
+
+TEST_CASE("a bad study file is refused with its line and key, and nothing is written", "[studies][sweep]") {
+  TempDir dir;
+  std::ofstream(dir.file("bad.toml")) << "[[parameter]]\npath = \"contact.fricton\"\nvalues = [0.1]\n";
+  std::string log;
+  CHECK(cisim_in(dir, "sweep bad.toml", &log) == 2);
+  CHECK_THAT(log, Catch::Contains("bad.toml:2:8: parameter[0].path"));
+  CHECK_THAT(log, Catch::Contains("did you mean 'contact.friction'"));
+  CHECK_FALSE(std::filesystem::exists(dir.file("bad.h5")));
+  CHECK(cisim_in(dir, "sweep missing.toml", &log) == 2);
+  CHECK_THAT(log, Catch::Contains("missing.toml: file not found"));
+}
+
+TEST_CASE("example-study prints the built-in study, which parses", "[studies][sweep]") {
+  TempDir dir;
+  std::string text;
+  REQUIRE(cisim_in(dir, "example-study", &text) == 0);
+  CHECK_THAT(text, Catch::Contains("range = [0.0, 85.0, 5.0]"));
+}
