@@ -2,7 +2,9 @@
 # cisim quick start: installs the Debian packages that are missing, configures and builds
 # (Release, portable, Ninja), then runs what was asked.
 #
-#   bash cmake/cisim.sh run [scene.toml] [-o out.h5]   # the main job (no scene: built-in example)
+#   bash cmake/cisim.sh study [study.toml] [-o out.h5] [-j N]  # the main job: a study and its plots
+#                                                      # (no study: the built-in study)
+#   bash cmake/cisim.sh run [scene.toml] [-o out.h5]   # one insertion (no scene: the built-in one)
 #   bash cmake/cisim.sh test                           # the whole test suite (ctest)
 #   bash cmake/cisim.sh bench [benchmark args]         # the Google Benchmark suite
 #
@@ -17,6 +19,7 @@ packages=(
   libeigen3-dev libtbb-dev libxsimd-dev libhdf5-dev hdf5-tools
   libcli11-dev libtomlplusplus-dev libspdlog-dev libfmt-dev
   catch2 libbenchmark-dev libembree-dev libassimp-dev libboost-dev libpcg-cpp-dev
+  python3-matplotlib python3-h5py python3-numpy
 )
 
 missing=()
@@ -45,7 +48,13 @@ what="${1:-run}"
 shift || true
 case "$what" in
   run) exec "build/$preset/studies/cisim" run "$@" ;;
+  study)
+    cisim="build/$preset/studies/cisim"
+    out="$("$cisim" sweep "$@" --print-output)"  # also checks the study file
+    "$cisim" sweep "$@"
+    exec /usr/bin/python3 studies/plots/plot_study.py "$out" -o "${out%.h5}_plots"
+    ;;
   test) exec ctest --preset "$preset" -j "$(nproc)" ;;
   bench) exec "build/$preset/bench/cisim_bench" "$@" ;;
-  *) echo "usage: bash cmake/cisim.sh run|test|bench [args]" >&2; exit 2 ;;
+  *) echo "usage: bash cmake/cisim.sh study|run|test|bench [args]" >&2; exit 2 ;;
 esac

@@ -343,7 +343,7 @@ std::string study_output_path(const std::string& given, const cisim::StudySpec& 
 
 /// `cisim sweep`: runs (or continues) a study and prints its outcome counts.
 int run_sweep(const std::string& study_path, const std::string& out_given, int threads, bool quiet, bool fresh,
-              double snapshot_s) {
+              double snapshot_s, bool print_output) {
   cisim::StudySpec study;
   try {
     study = study_path.empty() ? cisim::parse_study_text(cisim::default_study_toml(), "<built-in study>")
@@ -353,6 +353,10 @@ int run_sweep(const std::string& study_path, const std::string& out_given, int t
     return kExitBadInput;
   }
   const std::string out = study_output_path(out_given, study, study_path);
+  if (print_output) {
+    std::cout << out << "\n";
+    return 0;
+  }
   const std::vector<cisim::RunPlan> plan = cisim::plan_runs(study);
   spdlog::info("study {}: {}", study.source_name, study.title.empty() ? "(untitled)" : study.title);
   spdlog::info("{} design, {} cells x {} repetitions = {} runs of {}; output {}", cisim::design_name(study.design),
@@ -425,7 +429,7 @@ int main(int argc, char** argv) {
 
   std::string study_path, study_out;
   int threads = 0;
-  bool fresh = false;
+  bool fresh = false, print_output = false;
   double snapshot_s = 60.0;
   auto* sweep = app.add_subcommand("sweep", "Run a sensitivity study of many insertions in parallel (no study: the built-in study)");
   sweep->add_option("study", study_path, "study file (TOML)");
@@ -435,6 +439,7 @@ int main(int argc, char** argv) {
   sweep->add_option("--snapshot-s", snapshot_s, "rewrite the HDF5 file from the journal this often, in s (default 60)")
       ->check(CLI::PositiveNumber);
   sweep->add_flag("-q,--quiet", quiet, "print only warnings, errors and no progress");
+  sweep->add_flag("--print-output", print_output, "print the output file's path and exit (for scripts)");
 
   auto* example_study = app.add_subcommand("example-study", "Print the built-in study, to start a study file from");
 
@@ -451,6 +456,6 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (*geometry) return run_geometry(geometry_scene, geometry_out);
-  if (*sweep) return run_sweep(study_path, study_out, threads, quiet, fresh, snapshot_s);
+  if (*sweep) return run_sweep(study_path, study_out, threads, quiet, fresh, snapshot_s, print_output);
   return run_scene(scene_path, out_path);
 }

@@ -122,20 +122,14 @@ Journal::Journal(const std::string& path, std::uint64_t study_hash, std::uint64_
       }
     }
   }
-  file_ = ::fdopen(fd, "r+b");
-  if (file_ == nullptr) {
-    ::close(fd);
-    fail(path, fmt::format("cannot open: {}", std::strerror(errno)));
-  }
-  ::fseeko(file_, static_cast<off_t>(good_end), SEEK_SET);
+  fd_ = fd;
   end_ = good_end;
 }
 
 Journal::~Journal() {
-  if (file_ != nullptr) {
-    std::fflush(file_);
-    ::fdatasync(::fileno(file_));
-    std::fclose(file_);
+  if (fd_ >= 0) {
+    ::fdatasync(fd_);
+    ::close(fd_);
   }
 }
 
@@ -152,8 +146,14 @@ void Journal::append(const RunRecord& record) {
 
   const std::lock_guard lock(mutex_);
   if (index_.count(record.run_id) != 0) return;
-  if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size() || std::fflush(file_) != 0) {
-    fail(path_, fmt::format("cannot append run {}: {}", record.run_id, std::strerror(errno)));
+  // One write(2) per record, at the known end: a killed process leaves whole records, or a torn
+  // last one that the next open cuts off.
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::pwrite(fd_, bytes.data() + done, bytes.size() - done, static_cast<off_t>(end_ + done));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) fail(path_, fmt::format("cannot append run {}: {}", record.run_id, std::strerror(errno)));
+    done += static_cast<std::size_t>(n);
   }
   index_.emplace(record.run_id, JournalEntry{end_ + kRecordHead, size, record.trace.size()});
   end_ += bytes.size();
@@ -161,7 +161,7 @@ void Journal::append(const RunRecord& record) {
 
 void Journal::sync() {
   const std::lock_guard lock(mutex_);
-  if (::fdatasync(::fileno(file_)) != 0) fail(path_, fmt::format("cannot sync: {}", std::strerror(errno)));
+  if (::fdatasync(fd_) != 0) fail(path_, fmt::format("cannot sync: {}", std::strerror(errno)));
 }
 
 std::map<std::int64_t, JournalEntry> Journal::index() const {
@@ -176,7 +176,7 @@ std::size_t Journal::size() const {
 
 RunRecord Journal::read(const JournalEntry& entry) const {
   std::string payload(entry.size, '\0');
-  if (!read_at(::fileno(file_), entry.offset, payload.data(), entry.size)) fail(path_, "cannot read a record back");
+  if (!read_at(fd_, entry.offset, payload.data(), entry.size)) fail(path_, "cannot read a record back");
   return deserialise(payload);
 }
 

@@ -9,7 +9,6 @@
 #include "studies/runner/run_record.hpp"
 
 #include <cstdint>
-#include <cstdio>
 #include <map>
 #include <mutex>
 #include <string>
@@ -34,7 +33,7 @@ class Journal {
   Journal(const Journal&) = delete;
   Journal& operator=(const Journal&) = delete;
 
-  /// Appends a record and hands it to the OS (fflush), so that a killed process keeps it.
+  /// Appends a record and hands it to the OS at once, so that a killed process keeps it.
   /// Thread-safe. A run already recorded is ignored.
   void append(const RunRecord& record);
   /// Forces the appended records to disk (fdatasync). Thread-safe.
@@ -52,7 +51,7 @@ class Journal {
 
  private:
   std::string path_;
-  std::FILE* file_ = nullptr;
+  int fd_ = -1;
   mutable std::mutex mutex_;
   std::map<std::int64_t, JournalEntry> index_;
   std::uint64_t end_ = 0;

@@ -95,11 +95,17 @@ pid_t start_sweep(const TempDir& dir, const std::string& study, const std::strin
   return pid;
 }
 
-/// Waits until the journal holds at least one finished run (its file passes the 32-byte header).
+/// Waits until the journal holds at least one whole record: its 32-byte header, then a record
+/// head (magic, zeros, run id, payload size), the payload and its checksum.
 bool wait_for_journal(const std::string& journal) {
   for (int i = 0; i < 3000; ++i) {
-    std::error_code ec;
-    if (std::filesystem::exists(journal, ec) && std::filesystem::file_size(journal, ec) > 32) return true;
+    std::ifstream in(journal, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (bytes.size() >= 56) {
+      std::uint64_t payload = 0;
+      std::memcpy(&payload, bytes.data() + 48, 8);
+      if (bytes.size() >= 56 + payload + 8) return true;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   return false;
@@ -259,4 +265,29 @@ TEST_CASE("example-study prints the built-in study, which parses", "[studies][sw
   std::string text;
   REQUIRE(cisim_in(dir, "example-study", &text) == 0);
   CHECK_THAT(text, Catch::Contains("range = [0.0, 85.0, 5.0]"));
+}
+
+TEST_CASE("the plot script draws a study's four figures", "[studies][sweep][plots]") {
+  if (std::system("/usr/bin/python3 -c 'import matplotlib, h5py, numpy' > /dev/null 2>&1") != 0) {
+    const char* ci = std::getenv("CI");
+    if (ci != nullptr && std::string(ci) == "true") FAIL("python3-matplotlib, python3-h5py or python3-numpy missing");
+    WARN("python3-matplotlib, python3-h5py or python3-numpy missing: plot test skipped");
+    return;
+  }
+  TempDir dir;
+  std::ofstream(dir.file("study.toml")) << kStudy;
+  REQUIRE(cisim_in(dir, "sweep study.toml -o s.h5 -q") == 0);
+  const std::string cmd = "/usr/bin/python3 '" CISIM_SOURCE_DIR "/studies/plots/plot_study.py' '" + dir.file("s.h5") +
+                          "' -o '" + dir.file("plots") + "' > '" + dir.file("plot.log") + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(dir.file("plot.log"));
+  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  INFO(log);
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+  for (const char* png : {"peak_wall_force.png", "peak_membrane_force.png", "outcome_rates.png",
+                          "insertion_force_vs_depth.png"}) {
+    INFO(png);
+    CHECK(std::filesystem::file_size(dir.file(std::string("plots/") + png)) > 10000u);
+  }
 }
