@@ -306,8 +306,9 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
       return false;
     }
     out.contact_iterations += report.iterations;
-    spdlog::debug("contact solve: {} contacts, {} sweeps, {} polishes kept, residual {:.3e}{}", m, report.iterations,
-                  report.polishes_accepted, report.residual, report.converged ? "" : " (not converged)");
+    spdlog::debug("contact solve: {} contacts, {} Newton iterations, {} sweeps, {} polishes kept, residual {:.3e}{}", m,
+                  report.newton_iterations, report.iterations, report.polishes_accepted, report.residual,
+                  report.converged ? "" : " (not converged)");
     out.contact_residual = report.residual;
     if (!report.converged) out.contact_converged = false;
     if (report.non_finite) {

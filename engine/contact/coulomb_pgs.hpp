@@ -68,6 +68,17 @@
 /// stick forces inside the disk) and lowers the residual; the sweeps then go on from it, so a
 /// wrong guess costs time, never correctness.
 ///
+/// Newton. Gauss-Seidel converges linearly, and slowly or not at all where contacts are wedged or
+/// nearly redundant. For problems of at most newton_max_rows rows, the solve first runs a
+/// semismooth Newton method on the natural map phi(lambda) = 0 of the residual above (the
+/// Alart-Curnier approach, with the disk's radius mu lambda_n): each iteration takes one element of
+/// phi's generalised Jacobian (rho_n W's row for a pressed normal, the identity for an open one;
+/// rho_t W's rows at stick; at slip the derivative of lambda_t - mu lambda_n z / |z|,
+/// z = lambda_t - rho_t u_t), solves with it by dense Gaussian elimination, and backtracks until
+/// |phi|^2 falls by the Armijo factor. Its best iterate, put on the cone, replaces the warm start
+/// if it lowers the residual; the sweeps then only run if it has not met the tolerance, so
+/// Newton's failures cost time, never correctness.
+///
 /// No allocation inside solve_contact_pgs(): the caller owns the force and status spans and a
 /// PgsWorkspace, which grows only when it is smaller than the problem (reserve() it once for the
 /// largest contact count and it never allocates again).
@@ -116,6 +127,9 @@ struct PgsOptions {
   /// 0: pure Gauss-Seidel.
   int polish_interval = 8;
   int polish_max_rows = 240;  ///< skip the polish when the active set has more rows than this
+  /// Semismooth Newton iterations tried before any sweep (see "Newton" above); 0: none.
+  int newton_max_iterations = 40;
+  int newton_max_rows = 240;  ///< Newton only for problems of at most this many rows (dense LU)
 };
 
 /// What a solve did. hit_iteration_cap is never silent: the caller must look at it.
@@ -130,6 +144,7 @@ struct PgsReport {
   double final_relaxation = 1.0;   ///< relaxation in use at the end (below the option after stalls)
   int relaxation_cuts = 0;         ///< times a stall damped the relaxation
   int polishes_accepted = 0;       ///< active-set solves that lowered the residual and were kept
+  int newton_iterations = 0;       ///< semismooth Newton iterations before the sweeps
   int separated = 0;               ///< contacts by status in the final solution
   int stick = 0;
   int slip = 0;
@@ -143,6 +158,9 @@ struct PgsWorkspace {
   std::vector<int> polish_unknown_row;  ///< for each unknown of the active-set solve: its row
   std::vector<int> polish_state;        ///< per contact: 0 inactive, 1 stick, 2 slip
   std::vector<double> polish_direction; ///< per slip contact: mu times the unit slip-force direction
+  std::vector<double> newton_matrix;    ///< the Newton step's generalised Jacobian, rows x rows
+  std::vector<double> newton_residual, newton_step, newton_trial_force, newton_trial_displacement,
+      newton_best_force;                ///< rows values each
   /// Reserves room for problems up to this size, so that later solves never allocate.
   void reserve(int contacts, int rows_per_contact);
 };

@@ -358,6 +358,8 @@ TEST_CASE("Far from every wall, collision points are not queried again; mu = 0 h
   const auto& last = frictionless.steps.back();
   CHECK(last.contacts >= 1);
   CHECK(last.wall_friction_force_N == 0.0);
-  CHECK(last.wall_force_N.x() == 0.0);
+  // No tangential row exists; the x component is the round-off tilt of edge normals (1e-29).
+  INFO("wall force x " << last.wall_force_N.x() << " N");
+  CHECK(std::abs(last.wall_force_N.x()) <= 1e-15 * 2e-3);
   CHECK(last.stick == 0);
 }

@@ -393,6 +393,7 @@ TEST_CASE("A cycling frictional sweep is damped until it converges", "[contact][
   o.tolerance = 1e-10;
   o.max_iterations = 2000;
   o.stall_window = 0;
+  o.newton_max_iterations = 0;  // the sweeps alone (Newton solves this one: see below)
   const auto plain = solve(p, o);
   CHECK_FALSE(plain.report.converged);
   CHECK(plain.report.hit_iteration_cap);
@@ -493,6 +494,7 @@ TEST_CASE("A warm start from the solution converges at once; a near one beats a 
   PgsOptions o;
   o.tolerance = 1e-10;
   o.max_iterations = 20000;
+  o.newton_max_iterations = 0;  // the sweeps' warm start
   const auto p = random_friction_problem(60, 4242);
   const auto cold = solve(p, o);
   REQUIRE(cold.report.converged);
@@ -516,6 +518,7 @@ TEST_CASE("An iteration cap too small is reported, never silent", "[contact][pgs
   PgsOptions o;
   o.tolerance = 1e-12;
   o.max_iterations = 2;
+  o.newton_max_iterations = 0;
   const auto s = solve(p, o);
   CHECK_FALSE(s.report.converged);
   CHECK(s.report.hit_iteration_cap);
@@ -585,4 +588,40 @@ TEST_CASE("A NaN in the data is reported as non-finite, not as converged", "[con
   CHECK_FALSE(s.report.converged);
   CHECK_FALSE(s.report.hit_iteration_cap);
   CHECK(s.report.iterations == 0);
+}
+
+TEST_CASE("Semismooth Newton solves frictional problems that the sweeps cycle on or crawl through", "[contact][pgs][newton]") {
+  PgsOptions newton_only;
+  newton_only.tolerance = 1e-12;
+  newton_only.max_iterations = 0;  // no sweep: Newton's answer or nothing
+  // The problem plain Gauss-Seidel cycles on (above).
+  const auto cycling = solve(random_friction_problem(77, 77 + 77), newton_only);
+  CHECK(cycling.report.converged);
+  CHECK(cycling.report.newton_iterations <= 40);
+  // Random problems, 1 to 60 contacts, mu up to 1.5: count what Newton alone solves, and check
+  // every answer it gives against Signorini and Coulomb.
+  int solved = 0, total = 0, worst_iterations = 0;
+  for (int m : {1, 3, 10, 30, 60}) {
+    for (unsigned seed = 1; seed <= 10; ++seed) {
+      const auto p = random_friction_problem(m, 1000 * m + seed);
+      const auto s = solve(p, newton_only);
+      ++total;
+      if (!s.report.converged) continue;
+      ++solved;
+      worst_iterations = std::max(worst_iterations, s.report.newton_iterations);
+      std::vector<double> u(p.view().rows());
+      const auto inv = cisim::contact::evaluate_contact_invariants(p.view(), s.force, u);
+      CHECK(inv.max_penetration_mm <= 1e-9);
+      CHECK(inv.max_negative_force_N == 0.0);
+      CHECK(inv.max_cone_violation_N <= 1e-12);
+    }
+  }
+  INFO(solved << " of " << total << " solved by Newton alone; worst " << worst_iterations << " iterations");
+  CHECK(solved >= total * 9 / 10);
+  // With the sweeps behind it (the default), every one converges.
+  PgsOptions both;
+  both.tolerance = 1e-12;
+  both.max_iterations = 20000;
+  for (int m : {1, 3, 10, 30, 60})
+    for (unsigned seed = 1; seed <= 10; ++seed) CHECK(solve(random_friction_problem(m, 1000 * m + seed), both).report.converged);
 }

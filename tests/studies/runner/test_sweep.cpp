@@ -196,7 +196,8 @@ TEST_CASE("failed runs are recorded with their reason and the study goes on", "[
     if (iterations[i] == 30.0) CHECK(status[i] != failed);
     if (status[i] == failed) {
       ++failures;
-      CHECK_THAT(reason[i], Catch::Contains("no equilibrium"));
+      // One Newton iteration per increment: no equilibrium, or a push the solver cannot follow.
+      CHECK_THAT(reason[i], Catch::Contains("no equilibrium") || Catch::Contains("the solver cannot follow"));
     }
   }
   CHECK(failures >= 3);
