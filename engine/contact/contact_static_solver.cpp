@@ -214,8 +214,8 @@ IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   return check;
 }
 
-/// Adds eps n n^T at every contact to the tangent (distributed to the contact's two nodes);
-/// contact_newton_update does so when W has a non-positive diagonal.
+/// Adds eps n n^T (eps I with friction) at every contact to the tangent (distributed to the
+/// contact's two nodes); contact_newton_update does so when W has a non-positive diagonal.
 ///
 /// The beam's tangent knows nothing of the walls: an implant pushed against them carries an
 /// axial force above the buckling load of the same implant with no walls (a 25 mm cantilever
@@ -226,9 +226,13 @@ IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWor
 /// force plus eps times the contact's normal motion in the step, which vanishes as Newton
 /// converges; and convergence is judged on the true residual r - H^T lambda. eps grows tenfold
 /// from the implant's force scale over its length until W's diagonal is positive.
-void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, kernels::BlockTridiagonal& k) {
+void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, int rows_per_contact,
+                           kernels::BlockTridiagonal& k) {
   for (const Contact& c : cw.contacts) {
-    const Eigen::Matrix3d nn = eps_N_mm * c.normal * c.normal.transpose();
+    // With friction the tangential rows need compliance too: eps I (the tangential motion of a
+    // Newton step vanishes at convergence just as the normal one does).
+    const Eigen::Matrix3d nn = rows_per_contact == 3 ? Eigen::Matrix3d(eps_N_mm * Eigen::Matrix3d::Identity())
+                                                     : Eigen::Matrix3d(eps_N_mm * c.normal * c.normal.transpose());
     const double wa = 1.0 - c.xi, wb = c.xi;
     const int ra = c.element - 1, rb = c.element;  // block rows of the two nodes (-1: the clamp)
     if (ra >= 0) k.diagonal[ra].topLeftCorner<3, 3>() += wa * wa * nn;
@@ -261,7 +265,8 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
     assemble_delassus(cw, ws.factor, k);                                      // W = H K^-1 H^T
     int soft = -1;
     for (int i = 0; i < m && soft < 0; ++i)
-      if (!(cw.delassus[static_cast<std::size_t>(i * k) * (m * k) + i * k] > 0.0)) soft = i;
+      for (int r = 0; r < k; ++r)
+        if (!(cw.delassus[static_cast<std::size_t>(i * k + r) * (m * k) + i * k + r] > 0.0)) soft = i;
     if (soft < 0) break;
     const double eps = added == 0.0 ? ctx.force_scale_N / ctx.model.length_mm : 10.0 * added;
     if (eps > 1e9 * ctx.force_scale_N) {
@@ -272,7 +277,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
       return false;
     }
     if (added == 0.0) ++out.stabilised_iterations;
-    add_contact_stiffness(cw, eps - added, ws.stiffness);                     // walls hold the mode
+    add_contact_stiffness(cw, eps - added, k, ws.stiffness);                  // walls hold the mode
     added = eps;
     if (!kernels::factorize(ws.stiffness, ws.factor)) {
       out.reason = "singular tangent with the walls' stiffness added";
