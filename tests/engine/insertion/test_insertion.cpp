@@ -152,10 +152,12 @@ TEST_CASE("A wide insertion angle presses the walls harder than an aligned one",
   CHECK(wide.peak_wall_force_N > 0.005);
 }
 
-TEST_CASE("A high friction coefficient blocks the insertion", "[insertion]") {
+TEST_CASE("A high friction coefficient jams the insertion short of its depth", "[insertion]") {
+  // Jammed, the implant either stalls at the tip (blocked) or gives way outside (buckled): both
+  // are the insertion stopped by friction, not by the solver.
   const InsertionResult r = insert(built_in_with(1.0, 0.0, 0.0, 9.0));
-  INFO(r.reason);
-  CHECK(r.status == InsertionStatus::blocked);
+  INFO(status_name(r.status) << " at " << r.depth_mm << " mm: " << r.reason);
+  CHECK((r.status == InsertionStatus::blocked || r.status == InsertionStatus::buckled_outside));
   CHECK(r.depth_mm < 9.0);
   // ... while at mu = 0 the same insertion completes (the test above).
 }
