@@ -214,8 +214,9 @@ IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   return check;
 }
 
-/// Adds eps n n^T (eps I with friction) at every contact to the tangent (distributed to the
-/// contact's two nodes); contact_newton_update does so when W has a non-positive diagonal.
+/// Adds eps n n^T (`normal`) or eps (I - n n^T) at every contact to the tangent (distributed to
+/// the contact's two nodes); contact_newton_update does so when W has a non-positive normal or
+/// tangential diagonal.
 ///
 /// The beam's tangent knows nothing of the walls: an implant pushed against them carries an
 /// axial force above the buckling load of the same implant with no walls (a 25 mm cantilever
@@ -226,13 +227,12 @@ IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWor
 /// force plus eps times the contact's normal motion in the step, which vanishes as Newton
 /// converges; and convergence is judged on the true residual r - H^T lambda. eps grows tenfold
 /// from the implant's force scale over its length until W's diagonal is positive.
-void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, int rows_per_contact,
-                           kernels::BlockTridiagonal& k) {
+void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, bool normal, kernels::BlockTridiagonal& k) {
   for (const Contact& c : cw.contacts) {
-    // With friction the tangential rows need compliance too: eps I (the tangential motion of a
-    // Newton step vanishes at convergence just as the normal one does).
-    const Eigen::Matrix3d nn = rows_per_contact == 3 ? Eigen::Matrix3d(eps_N_mm * Eigen::Matrix3d::Identity())
-                                                     : Eigen::Matrix3d(eps_N_mm * c.normal * c.normal.transpose());
+    // Normal: eps n n^T. Tangential: eps (I - n n^T) (the tangential motion of a Newton step
+    // vanishes at convergence just as the normal one does).
+    const Eigen::Matrix3d n_nt = c.normal * c.normal.transpose();
+    const Eigen::Matrix3d nn = eps_N_mm * (normal ? n_nt : Eigen::Matrix3d(Eigen::Matrix3d::Identity() - n_nt));
     const double wa = 1.0 - c.xi, wb = c.xi;
     const int ra = c.element - 1, rb = c.element;  // block rows of the two nodes (-1: the clamp)
     if (ra >= 0) k.diagonal[ra].topLeftCorner<3, 3>() += wa * wa * nn;
@@ -257,28 +257,38 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   const int k = ctx.rows_per_contact;
   // The free update and W from this factor. Where W has a non-positive diagonal the tangent has
   // lost definiteness that the walls supply: their stiffness is added and both made again.
-  for (double added = 0.0;;) {
+  // Normal and tangential stiffness grow separately: the tangential rows are the usual soft ones
+  // (a pushed implant buckles sideways), and stiffening the normal with them slows Newton.
+  for (double added_normal = 0.0, added_tangent = 0.0;;) {
     for (std::size_t i = 0; i < ws.residual.size(); ++i) cw.free_increment[i] = -ws.residual[i];
     kernels::solve_in_place(ws.factor, cw.free_increment.data());             // free update
     if (m == 0) break;
     select_rows(cw);
     assemble_delassus(cw, ws.factor, k);                                      // W = H K^-1 H^T
-    int soft = -1;
-    for (int i = 0; i < m && soft < 0; ++i)
+    int soft_normal = -1, soft_tangent = -1;
+    for (int i = 0; i < m; ++i)
       for (int r = 0; r < k; ++r)
-        if (!(cw.delassus[static_cast<std::size_t>(i * k + r) * (m * k) + i * k + r] > 0.0)) soft = i;
-    if (soft < 0) break;
-    const double eps = added == 0.0 ? ctx.force_scale_N / ctx.model.length_mm : 10.0 * added;
-    if (eps > 1e9 * ctx.force_scale_N) {
-      const Contact& c = cw.contacts[soft];
-      out.reason = fmt::format(
-          "contact at element {} (xi {:.3f}) has no normal compliance even with the walls' stiffness added "
-          "(normal [{:.3f}, {:.3f}, {:.3f}])", c.element, c.xi, c.normal.x(), c.normal.y(), c.normal.z());
-      return false;
+        if (!(cw.delassus[static_cast<std::size_t>(i * k + r) * (m * k) + i * k + r] > 0.0))
+          (r == 0 ? soft_normal : soft_tangent) = i;
+    if (soft_normal < 0 && soft_tangent < 0) break;
+    if (added_normal == 0.0 && added_tangent == 0.0) ++out.stabilised_iterations;
+    const double first = ctx.force_scale_N / ctx.model.length_mm;
+    for (const bool normal : {true, false}) {
+      const int soft = normal ? soft_normal : soft_tangent;
+      if (soft < 0) continue;
+      double& added = normal ? added_normal : added_tangent;
+      const double eps = added == 0.0 ? first : 10.0 * added;
+      if (eps > 1e9 * ctx.force_scale_N) {
+        const Contact& c = cw.contacts[soft];
+        out.reason = fmt::format(
+            "contact at element {} (xi {:.3f}) has no {} compliance even with the walls' stiffness added "
+            "(normal [{:.3f}, {:.3f}, {:.3f}])", c.element, c.xi, normal ? "normal" : "tangential", c.normal.x(),
+            c.normal.y(), c.normal.z());
+        return false;
+      }
+      add_contact_stiffness(cw, eps - added, normal, ws.stiffness);           // walls hold the mode
+      added = eps;
     }
-    if (added == 0.0) ++out.stabilised_iterations;
-    add_contact_stiffness(cw, eps - added, k, ws.stiffness);                  // walls hold the mode
-    added = eps;
     if (!kernels::factorize(ws.stiffness, ws.factor)) {
       out.reason = "singular tangent with the walls' stiffness added";
       return false;

@@ -10,6 +10,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace cisim {
@@ -164,6 +165,9 @@ class SceneError : public std::runtime_error {
   std::string key_;
 };
 
+/// The whole text of a scene (or study) file; throws SceneError naming it when it is missing, a
+/// directory (`kind`: "scene", "study") or unreadable.
+std::string read_text_file(const std::string& path, std::string_view kind);
 /// Parses and validates a scene file; throws SceneError.
 BeamScene parse_scene_file(const std::string& path);
 /// Parses and validates scene text; `source_name` is used in messages.

@@ -1183,17 +1183,21 @@ BeamScene parse_scene_text(const std::string& text, const std::string& source_na
   return parse_text(text, Source{source_name, {}});
 }
 
-BeamScene parse_scene_file(const std::string& path) {
+std::string read_text_file(const std::string& path, std::string_view kind) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::exists(path, ec)) throw SceneError(path, 0, 0, "", "file not found");
-  if (fs::is_directory(path, ec)) throw SceneError(path, 0, 0, "", "is a directory, not a scene file");
+  if (fs::is_directory(path, ec)) throw SceneError(path, 0, 0, "", fmt::format("is a directory, not a {} file", kind));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw SceneError(path, 0, 0, "", fmt::format("cannot open: {}", std::strerror(errno)));
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw SceneError(path, 0, 0, "", "cannot read the file");
-  return parse_text(text.str(), Source{path, fs::path(path).parent_path()});
+  return text.str();
+}
+
+BeamScene parse_scene_file(const std::string& path) {
+  return parse_text(read_text_file(path, "scene"), Source{path, std::filesystem::path(path).parent_path()});
 }
 
 std::string cochlea_to_toml(const CochleaSpec& cochlea) { return cochlea_toml(cochlea); }

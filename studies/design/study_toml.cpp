@@ -386,15 +386,7 @@ StudySpec parse_study_text(const std::string& text_in, const std::string& source
 }
 
 StudySpec parse_study_file(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw SceneError(path, 0, 0, "", "file not found");
-  if (fs::is_directory(path, ec)) throw SceneError(path, 0, 0, "", "is a directory, not a study file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(path, 0, 0, "", fmt::format("cannot open: {}", std::strerror(errno)));
-  std::ostringstream content;
-  content << in.rdbuf();
-  return parse_text(content.str(), Source{path, fs::path(path).parent_path()});
+  return parse_text(read_text_file(path, "study"), Source{path, std::filesystem::path(path).parent_path()});
 }
 
 std::string study_json(const StudySpec& study) {
