@@ -171,6 +171,13 @@ TEST_CASE("Refining the push increment and the elements converges the peak inser
   const double change = std::abs(coarse.peak_insertion_force_N - fine.peak_insertion_force_N) / fine.peak_insertion_force_N;
   INFO("peak " << 1e3 * coarse.peak_insertion_force_N << " mN -> " << 1e3 * fine.peak_insertion_force_N << " mN");
   CHECK(change < 0.03);
+  // One more halving and doubling (200 elements, 0.0625 mm): the change shrinks, to under 0.5 %.
+  const InsertionResult finer = insert(built_in_with(0.0, 0.0, 0.0, 8.0, 200, 0.0625));
+  REQUIRE(finer.status == InsertionStatus::complete);
+  const double next = std::abs(fine.peak_insertion_force_N - finer.peak_insertion_force_N) / finer.peak_insertion_force_N;
+  INFO("-> " << 1e3 * finer.peak_insertion_force_N << " mN");
+  CHECK(next < 0.005);
+  CHECK(next < change);
 }
 
 TEST_CASE("The insertion into the real segmented cochlea ends with an outcome, not a failure", "[insertion]") {
