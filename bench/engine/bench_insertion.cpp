@@ -1,5 +1,5 @@
 // One whole insertion on one core, through the same path as `cisim run`: the built-in insertion
-// (theta = 0, mu = 0.25, to 20 mm; it ends blocked near 8.5 mm), the same insertion frictionless
+// (theta = 0, mu = 0.25, to 20 mm; it ends buckled outside near 8.7 mm), the same insertion frictionless
 // to 9 mm (complete), and to 4 mm (before the tip meets a wall: the cost of the free push).
 // Reported per insertion, with increments, ms per increment and the solver work.
 #include "engine/geometry/cochlea.hpp"
@@ -59,6 +59,6 @@ void BM_FreePushTo4mm(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_DefaultInsertion)->Name("insertion/default_mu0.25_blocked")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_DefaultInsertion)->Name("insertion/default_mu0.25")->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_FrictionlessTo9mm)->Name("insertion/mu0_to_9mm_complete")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreePushTo4mm)->Name("insertion/free_push_to_4mm")->Unit(benchmark::kMillisecond);

@@ -126,7 +126,8 @@ BeamScene insertion_scene(const BeamScene& scene, const InsertionPose& pose) {
   return s;
 }
 
-InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochlea, const SurfaceIndex& wall) {
+InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochlea, const SurfaceIndex& wall,
+                              bool keep_frames) {
   const InsertionSpec& spec = scene.insertion;
   InsertionResult result;
   const double length_mm = implant_length_mm(scene.implant);
@@ -179,6 +180,10 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
     inc.queries_made = rec.queries_made;
     inc.queries_skipped = rec.queries_skipped;
     result.increments.push_back(inc);
+    if (keep_frames) {
+      for (std::size_t n = 0; n < step.x_mm.size(); ++n)
+        result.frames_mm.insert(result.frames_mm.end(), {step.x_mm[n], step.y_mm[n], step.z_mm[n]});
+    }
     result.peak_insertion_force_N = std::max(result.peak_insertion_force_N, inc.insertion_force_N);
     result.peak_wall_force_N = std::max(result.peak_wall_force_N, inc.wall_normal_force_N);
 

@@ -96,13 +96,17 @@ struct InsertionResult {
   double peak_wall_force_N = 0.0;     ///< largest sum of normal forces
   InsertionPose pose;
   std::vector<InsertionIncrement> increments;
+  /// With keep_frames: every increment's node positions, increments x nodes x 3 (mm), row-major.
+  std::vector<double> frames_mm;
   ContactStaticResult solve;          ///< the steps, final state and contacts
 };
 
 /// The scene with its [base] and [load] set for the insertion's pose and push.
 BeamScene insertion_scene(const BeamScene& scene, const InsertionPose& pose);
 
-/// Runs the insertion of `scene` (which needs [insertion]) into `cochlea`, whose wall `wall` indexes.
-InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochlea, const SurfaceIndex& wall);
+/// Runs the insertion of `scene` (which needs [insertion]) into `cochlea`, whose wall `wall` indexes;
+/// with `keep_frames` the centreline of every increment is kept too (for ParaView).
+InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochlea, const SurfaceIndex& wall,
+                              bool keep_frames = false);
 
 }  // namespace cisim

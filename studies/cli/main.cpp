@@ -14,9 +14,12 @@
 #include "studies/io/contact_output.hpp"
 #include "studies/io/h5_file.hpp"
 #include "studies/io/insertion_output.hpp"
+#include "studies/io/paraview_frames.hpp"
 #include "studies/io/static_output.hpp"
 #include "studies/design/study.hpp"
 #include "studies/runner/study_runner.hpp"
+
+#include "git_commit.hpp"  // generated: CISIM_GIT_COMMIT
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -203,7 +206,7 @@ int run_contact(const cisim::BeamScene& scene, const cisim::BeamModel& model, co
 }
 
 /// `cisim run` with [insertion]: the tool pushes the implant in until the outcome is decided.
-int run_insertion(const cisim::BeamScene& scene, const std::string& out) {
+int run_insertion(const cisim::BeamScene& scene, const std::string& out, bool frames) {
   std::optional<cisim::CochleaModel> cochlea = load_cochlea(scene);
   if (!cochlea) return kExitBadInput;
   const std::optional<cisim::SurfaceIndex> wall = index_wall(scene, cochlea->wall);
@@ -212,7 +215,7 @@ int run_insertion(const cisim::BeamScene& scene, const std::string& out) {
   spdlog::info("insertion: angle {:.3g} deg, azimuth {:.3g} deg, to {:.3g} mm in {:.3g} mm steps at {:.3g} mm/s; "
                "friction {:.3g}",
                in.angle_deg, in.azimuth_deg, in.target_depth_mm, in.step_mm, in.speed_mm_s, scene.contact.friction);
-  const cisim::InsertionResult result = cisim::run_insertion(scene, *cochlea, *wall);
+  const cisim::InsertionResult result = cisim::run_insertion(scene, *cochlea, *wall, frames);
   for (const auto& i : result.increments) {
     spdlog::info("  depth {:7.3f} mm  t {:6.2f} s  insertion force {:8.3f} mN  wall {:8.3f} mN  {:3} contacts  "
                  "angular depth {:6.1f} deg  tip [{:8.4f}, {:8.4f}, {:8.4f}] mm  {} Newton",
@@ -221,7 +224,13 @@ int run_insertion(const cisim::BeamScene& scene, const std::string& out) {
                  i.newton_iterations);
   }
   try {
-    cisim::write_insertion_result(out, scene, result, cisim::to_toml(scene), build_info());
+    cisim::write_insertion_result(out, scene, result, cisim::to_toml(scene), build_info(),
+                                  frames ? &cochlea->wall : nullptr);
+    if (frames) {
+      const std::string xmf = std::filesystem::path(out).replace_extension(".xmf").string();
+      cisim::write_frames_xdmf(xmf, out, result, cochlea->wall);
+      spdlog::info("wrote {} ({} frames for ParaView, pointing into {})", xmf, result.increments.size(), out);
+    }
   } catch (const std::exception& e) {
     spdlog::error("writing {}: {}", out, e.what());
     return kExitOutputError;
@@ -242,7 +251,7 @@ int run_insertion(const cisim::BeamScene& scene, const std::string& out) {
 }
 
 /// `cisim run`: the static solve, against the walls when the scene has [contact].
-int run_scene(const std::string& scene_path, const std::string& out_given) {
+int run_scene(const std::string& scene_path, const std::string& out_given, bool frames) {
   const std::optional<cisim::BeamScene> scene = load_scene(scene_path);
   if (!scene) return kExitBadInput;
   const std::string out = output_path(out_given, scene_path);
@@ -250,7 +259,7 @@ int run_scene(const std::string& scene_path, const std::string& out_given) {
   if (!model) return kExitBadInput;
   if (scene->has_insertion) {
     spdlog::info("scene {}: {}", scene->source_name, scene->title.empty() ? "(untitled)" : scene->title);
-    return run_insertion(*scene, out);
+    return run_insertion(*scene, out, frames);
   }
   log_scene(*scene, *model);
   return scene->has_contact ? run_contact(*scene, *model, out) : run_static(*scene, *model, out);
@@ -416,6 +425,9 @@ int main(int argc, char** argv) {
   run->add_option("-o,--output", out_path, "output HDF5 file (default: the scene's name with .h5)");
   run->add_flag("-q,--quiet", quiet, "print only warnings and errors");
   run->add_flag("-v,--verbose", verbose, "also print every Newton and contact iteration (debug)");
+  bool frames = false;
+  run->add_flag("--frames", frames, "an insertion also writes every increment's centreline and the walls (/frames) "
+                                    "and an XDMF sidecar <out>.xmf for ParaView");
 
   std::string geometry_scene, geometry_out;
   auto* geometry = app.add_subcommand("geometry", "Build the scene's cochlea and export its walls and membrane (no scene: the built-in cochlea)");
@@ -457,5 +469,5 @@ int main(int argc, char** argv) {
   }
   if (*geometry) return run_geometry(geometry_scene, geometry_out);
   if (*sweep) return run_sweep(study_path, study_out, threads, quiet, fresh, snapshot_s, print_output);
-  return run_scene(scene_path, out_path);
+  return run_scene(scene_path, out_path, frames);
 }

@@ -6,6 +6,7 @@
 #include "studies/io/contact_output.hpp"
 #include "studies/io/h5_file.hpp"
 #include "studies/io/h5_layout.hpp"
+#include "studies/io/paraview_frames.hpp"
 
 #include <vector>
 
@@ -85,12 +86,14 @@ void write_summary(h5::Writer& out, const InsertionResult& r) {
 }  // namespace
 
 void write_insertion_result(const std::string& path, const BeamScene& scene, const InsertionResult& result,
-                            const std::string& resolved_scene_toml, const std::string& build_info) {
+                            const std::string& resolved_scene_toml, const std::string& build_info,
+                            const TriangleMesh* frames_wall) {
   h5::Writer out = h5::Writer::create(path);
   h5_layout::write_root_attributes(out, scene, status_name(result.status), resolved_scene_toml, build_info);
   write_contact_groups(out, scene, result.solve);
   write_increments(out, result.increments);
   write_summary(out, result);
+  if (frames_wall != nullptr && !result.frames_mm.empty()) write_frames(out, result, *frames_wall);
   out.commit();
 }
 

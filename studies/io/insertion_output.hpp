@@ -4,6 +4,7 @@
 /// (/centreline, /load_history, /contact, /solver) and /insertion, with one row per push increment
 /// and the summary as attributes of /insertion. Forces in mN.
 
+#include "engine/geometry/triangle_mesh.hpp"
 #include "engine/insertion/insertion.hpp"
 #include "engine/scene/scene.hpp"
 
@@ -13,7 +14,9 @@ namespace cisim {
 
 /// Writes `result` of inserting `scene` to `path` (replacing any existing file only once the
 /// whole file is written). The root's `status` is the outcome's name. Throws cisim::h5::Error.
+/// With `frames_wall` (and result.frames_mm kept) the file also holds /frames for ParaView.
 void write_insertion_result(const std::string& path, const BeamScene& scene, const InsertionResult& result,
-                            const std::string& resolved_scene_toml, const std::string& build_info);
+                            const std::string& resolved_scene_toml, const std::string& build_info,
+                            const TriangleMesh* frames_wall = nullptr);
 
 }  // namespace cisim

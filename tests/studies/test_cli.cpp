@@ -87,6 +87,36 @@ TEST_CASE("The printed example scene runs as a file", "[cli]") {
   CHECK(std::filesystem::exists(run.output_path));
 }
 
+TEST_CASE("cisim run --frames writes every increment's centreline and an XDMF sidecar for ParaView", "[cli]") {
+  TempDir dir;
+  std::string scene;
+  REQUIRE(run_command("example-scene", dir, &scene) == 0);
+  const std::string key = "target_depth_mm = 20.0";
+  REQUIRE(scene.find(key) != std::string::npos);
+  scene.replace(scene.find(key), key.size(), "target_depth_mm = 2.0");
+  const auto run = cisim::test::run_scene(dir, scene, "short.toml", "--frames");
+  INFO(run.log);
+  REQUIRE(run.exit_code == 0);
+  cisim::h5::Reader h5(run.output_path);
+  const auto depth = h5.read("/insertion/depth");
+  const auto nodes = h5.shape("/centreline/position")[0];
+  // One frame of every node per increment; the last frame is the final centreline.
+  REQUIRE(h5.shape("/frames/centreline_mm") == std::vector<std::size_t>{depth.size() * nodes, 3});
+  const auto frames = h5.read("/frames/centreline_mm");
+  const auto last = h5.read("/centreline/position");
+  for (std::size_t i = 0; i < 3 * nodes; ++i) CHECK(frames[frames.size() - 3 * nodes + i] == last[i]);
+  CHECK(h5.shape("/frames/segments") == std::vector<std::size_t>{nodes - 1, 2});
+  CHECK(h5.shape("/frames/wall/triangles")[1] == 3u);
+  std::ifstream in(dir.file("short.xmf"));
+  const std::string xmf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  CHECK_THAT(xmf, Catch::Contains("CollectionType=\"Temporal\""));
+  CHECK_THAT(xmf, Catch::Contains("short.h5:/frames/centreline_mm"));
+  CHECK_THAT(xmf, Catch::Contains("short.h5:/frames/wall/triangles"));
+  std::size_t grids = 0;
+  for (std::size_t at = xmf.find("<Time Value="); at != std::string::npos; at = xmf.find("<Time Value=", at + 1)) ++grids;
+  CHECK(grids == depth.size());
+}
+
 TEST_CASE("Bad input exits non-zero with file, line and key, and writes nothing", "[cli]") {
   TempDir dir;
   const std::string good_head = "[implant]\nelements = 8\n[[implant.sections]]\n";
