@@ -1,6 +1,6 @@
 // A short study through run_study (what `cisim sweep` calls) on 1 and 2 worker threads: 24
-// insertions of the built-in array to 6 mm with 20 elements (free push, first wall contacts,
-// and the Newton-limited runs that fail), written to a journal and an HDF5 file in /tmp.
+// insertions of the built-in array to 7.5 mm with 20 elements (free push, then the wall contacts
+// of the first turn), written to a journal and an HDF5 file in /tmp.
 // Reported: runs per second. The default study's own throughput is measured with the command
 // line in results/study.md.
 #include "studies/design/study.hpp"
@@ -27,7 +27,7 @@ path = "insertion.angle_deg"
 values = [0.0, 20.0]
 [[parameter]]
 path = "insertion.target_depth_mm"
-values = [6.0]
+values = [7.5]
 [[parameter]]
 path = "implant.elements"
 values = [20]
