@@ -20,7 +20,10 @@ constexpr int kStatuses = static_cast<int>(InsertionStatus::failed) + 1;
 /// "complete,blocked,...": the names of the status codes, in code order.
 std::string status_names() {
   std::string out;
-  for (int s = 0; s < kStatuses; ++s) out += (s ? "," : "") + std::string(status_name(static_cast<InsertionStatus>(s)));
+  for (int s = 0; s < kStatuses; ++s) {
+    if (s > 0) out += ',';
+    out += status_name(static_cast<InsertionStatus>(s));
+  }
   return out;
 }
 

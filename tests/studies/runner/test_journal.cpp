@@ -54,7 +54,7 @@ TEST_CASE("journal records round-trip, and survive a reopen", "[studies][journal
   CHECK(r.status == InsertionStatus::blocked);
   CHECK(r.reason == "reason of run 3");
   CHECK(std::isnan(r.summary[summary_peak_membrane_force_mN]));
-  CHECK(r.summary[summary_wall_time_s] == 3.0 + 0.125 * summary_wall_time_s);
+  CHECK(r.summary[summary_wall_time_s] == 3.0 + 0.125 * static_cast<int>(summary_wall_time_s));
   REQUIRE(r.trace.size() == 5u);
   CHECK(r.trace.values[trace_insertion_force_mN][4] == 304.0);
   CHECK(r.trace.tip_position_mm[14] == 4.0);
