@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace cisim {
@@ -232,8 +233,16 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
     if (!decided && rec.load_factor >= 1.0) {
       // With no anatomy outside the entry, a steep tool can slide the tip off the rim instead of
       // into the lumen: reaching the depth is complete only with the tip inside.
-      if ((inc.tip_position_mm - cochlea.entry_point_mm).dot(cochlea.entry_tangent) <= 0.0)
-        decide(InsertionStatus::blocked, "the tool reached the target depth but the tip is not inside the cochlea", d);
+      // Inside: in front of the entry plane and on the lumen side of the nearest wall (a tip that
+      // passed the open entrance lies behind the bone's outer face).
+      const SurfaceHit hit = wall.closest_point(inc.tip_position_mm, std::numeric_limits<double>::infinity());
+      const bool in_front = (inc.tip_position_mm - cochlea.entry_point_mm).dot(cochlea.entry_tangent) > 0.0;
+      if (!in_front || (hit.found && hit.signed_distance_mm < 0.0))
+        decide(InsertionStatus::blocked,
+               fmt::format("the tool reached the target depth but the tip is not inside the cochlea ({})",
+                           !in_front ? "behind the entry plane"
+                                     : fmt::format("{:.3f} mm behind the nearest wall", -hit.signed_distance_mm)),
+               d);
       else
         decide(InsertionStatus::complete, fmt::format("reached the target depth {:.3f} mm", spec.target_depth_mm), d);
     }

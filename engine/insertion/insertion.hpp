@@ -25,7 +25,8 @@
 ///  - blocked: the insertion force exceeds force_limit_N, or over the last stall_window_mm of
 ///    tool advance the tip moved less than stall_fraction of that advance;
 ///  - complete: the tool has advanced target_depth_mm with the tip inside the cochlea (in front
-///    of the entry plane; else blocked: a steep tool can slide the tip off the open entrance);
+///    of the entry plane and on the lumen side of the nearest wall; else blocked: a steep tool
+///    can slide the tip off the open entrance and on outside the bone);
 ///  - creep: 16 increments in a row each advanced the tool less than step_mm / 64 (the solver
 ///    cut every one): blocked if the tip has stopped (as below), else failed;
 ///  - failed: no equilibrium could be found (the solver's reason is kept) -- except right after

@@ -213,3 +213,13 @@ TEST_CASE("[insertion] refuses a depth that would push the tool into the cochlea
     CHECK(std::string(e.what()).find("set by [insertion]") != std::string::npos);
   }
 }
+
+TEST_CASE("A steep tool that slides the tip past the open entrance is not a complete insertion", "[insertion]") {
+  // At 85 deg the tip glances off the entrance rim and goes on outside the bone: in front of the
+  // entry plane, but behind the wall's outer face.
+  const InsertionResult r = insert(built_in_with(0.25, 85.0, 0.0, 6.0));
+  INFO(status_name(r.status) << " at " << r.depth_mm << " mm, angular depth " << r.angular_depth_deg << " deg: " << r.reason);
+  CHECK(r.status != InsertionStatus::complete);
+  CHECK(r.status != InsertionStatus::failed);
+  CHECK(r.angular_depth_deg < 0.0);  // it turned away from the spiral
+}
