@@ -186,8 +186,8 @@ void write_aggregate(h5::Writer& out, const StudySpec& study, const std::vector<
 
 }  // namespace
 
-void write_study_output(const std::string& path, const StudySpec& study, const std::vector<RunPlan>& plan,
-                        const Journal& journal, const StudyOutputInfo& info) {
+OutcomeCounts write_study_output(const std::string& path, const StudySpec& study, const std::vector<RunPlan>& plan,
+                                 const Journal& journal, const StudyOutputInfo& info) {
   h5::Writer out = h5::Writer::create(path);
   Summaries s = write_runs_and_traces(out, journal);
   write_summary(out, study, plan, s);
@@ -200,6 +200,7 @@ void write_study_output(const std::string& path, const StudySpec& study, const s
   out.write_attribute("/", "runs_done", static_cast<std::int64_t>(s.run_id.size()));
   out.write_attribute("/", "cells", static_cast<std::int64_t>(study.samples));
   out.write_attribute("/", "study_json", study_json(study));
+  out.write_attribute("/", "study_hash", fmt::format("{:016x}", info.study_hash));
   out.write_attribute("/", "cisim_build", info.build_info);
   out.write_attribute("/", "git_commit", info.git_commit);
   out.write_attribute("/", "libraries",
@@ -209,6 +210,9 @@ void write_study_output(const std::string& path, const StudySpec& study, const s
   out.write_attribute("/", "started_utc", info.started_utc);
   out.write_attribute("/", "finished_utc", info.finished_utc);
   out.commit();
+  OutcomeCounts counts{};
+  for (int status : s.status) ++counts[static_cast<std::size_t>(status)];
+  return counts;
 }
 
 }  // namespace cisim

@@ -9,6 +9,8 @@
 #include "studies/design/design.hpp"
 #include "studies/runner/journal.hpp"
 
+#include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,13 +23,17 @@ struct StudyOutputInfo {
   std::string git_commit;    ///< of the build, or "unknown"
   std::string cpu;           ///< the CPU model
   std::string started_utc, finished_utc;  ///< ISO 8601 (finished: empty while running)
+  std::uint64_t study_hash = 0;  ///< the study's identity (the journal's), stored as `study_hash`
 };
+
+/// Finished runs per InsertionStatus, as the file written holds them.
+using OutcomeCounts = std::array<std::size_t, 6>;
 
 /// The schema version stored in the root attribute `schema`.
 inline constexpr const char* kStudySchema = "cisim-study/1";
 
-/// Writes `path` from every run `journal` holds.
-void write_study_output(const std::string& path, const StudySpec& study, const std::vector<RunPlan>& plan,
+/// Writes `path` from every run `journal` holds; returns the outcome counts of those runs.
+OutcomeCounts write_study_output(const std::string& path, const StudySpec& study, const std::vector<RunPlan>& plan,
                         const Journal& journal, const StudyOutputInfo& info);
 
 }  // namespace cisim

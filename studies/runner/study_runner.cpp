@@ -122,14 +122,14 @@ std::string duration_text(double seconds) {
   return fmt::format("{} s", s);
 }
 
-/// Whether `output_path` already holds this study, complete.
+/// Whether `output_path` already holds this study, complete (the same identity as its journal's).
 bool output_is_complete(const std::string& output_path, const StudySpec& study) {
   std::error_code ec;
   if (!std::filesystem::exists(output_path, ec)) return false;
   try {
     const h5::Reader in(output_path);
-    return in.read_string_attribute("/", "status") == "complete" &&
-           in.read_string_attribute("/", "study_json") == study_json(study);
+    return in.has_attribute("/", "study_hash") && in.read_string_attribute("/", "status") == "complete" &&
+           in.read_string_attribute("/", "study_hash") == fmt::format("{:016x}", study_hash(study));
   } catch (const h5::Error&) {
     return false;
   }
@@ -152,7 +152,8 @@ StudyRunSummary run_study(const StudySpec& study, const std::string& output_path
     return summary;
   }
 
-  Journal journal(journal_path, study_hash(study), plan.size());
+  const std::uint64_t identity = study_hash(study);
+  Journal journal(journal_path, identity, plan.size());
   summary.runs_resumed = journal.size();
   summary.torn_records = static_cast<std::size_t>(journal.dropped_torn_records());
   if (summary.runs_resumed > 0) {
@@ -165,7 +166,8 @@ StudyRunSummary run_study(const StudySpec& study, const std::string& output_path
     if (done_before.count(run.run_id) == 0) pending.push_back(&run);
 
   StudyOutputInfo info{.status = "", .build_info = options.build_info, .git_commit = options.git_commit,
-                       .cpu = cpu_model(), .started_utc = utc_now(), .finished_utc = ""};
+                       .cpu = cpu_model(), .started_utc = utc_now(), .finished_utc = "",
+                       .study_hash = identity};
   auto partial_status = [&](std::size_t done, const char* why) {
     return fmt::format("partial: {} of {} runs ({})", done, plan.size(), why);
   };
@@ -256,8 +258,7 @@ StudyRunSummary run_study(const StudySpec& study, const std::string& output_path
   info.finished_utc = utc_now();
   info.status = summary.interrupted ? partial_status(summary.runs_done, "stopped; run the same command to continue")
                                     : "complete";
-  write_study_output(output_path, study, plan, journal, info);
-  for (const auto& [id, entry] : journal.index()) ++summary.outcomes[static_cast<std::size_t>(journal.read(entry).status)];
+  summary.outcomes = write_study_output(output_path, study, plan, journal, info);
   if (!summary.interrupted) std::filesystem::remove(journal_path, ec);
   summary.wall_time_s = elapsed();
   return summary;
