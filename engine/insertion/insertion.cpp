@@ -139,6 +139,7 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
   // Room for every nominal increment and as many cut ones: the observer then does not allocate
   // in the step loop unless the solve cuts more often than that.
   result.increments.reserve(2 * static_cast<std::size_t>(placed.load.steps));
+  if (keep_frames) result.frames_mm.reserve(result.increments.capacity() * 3 * (model.elements.count() + 1));
   const Eigen::Vector3d tip_start = cochlea.entry_point_mm - spec.start_gap_mm * result.pose.axis;
   double last_angle_rad = polar_angle_rad(cochlea, tip_start);
   double swept_rad = 0.0;
