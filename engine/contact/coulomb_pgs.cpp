@@ -642,9 +642,9 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
   double* best = ws.newton_best_force.data();
   std::copy(force, force + rows, best);
   double best_residual = residual;
-  // The iterate lives in trial / trial_u's counterparts: start from the warm start.
-  double* l = ws.polish_force.data();
-  double* lu = ws.polish_displacement.data();
+  // The iterate, from the warm start.
+  double* l = ws.newton_force.data();
+  double* lu = ws.newton_displacement.data();
   std::copy(force, force + rows, l);
   std::copy(u, u + rows, lu);
   natural_map(p, scales, l, lu, F);
@@ -741,7 +741,8 @@ void PgsWorkspace::reserve(int contacts, int rows_per_contact) {
   polish_direction.reserve(2 * static_cast<std::size_t>(contacts));
   polish_force.reserve(rows);
   polish_displacement.reserve(rows);
-  for (auto* v : {&newton_residual, &newton_step, &newton_trial_force, &newton_trial_displacement, &newton_best_force})
+  for (auto* v : {&newton_force, &newton_displacement, &newton_residual, &newton_step, &newton_trial_force,
+                  &newton_trial_displacement, &newton_best_force})
     v->reserve(rows);
   newton_matrix.reserve(rows * rows);
 }
@@ -818,8 +819,8 @@ PgsReport solve_contact_pgs(const ContactProblem& problem, const PgsOptions& opt
     const std::size_t r = static_cast<std::size_t>(rows);
     workspace.newton_matrix.resize(r * r);
     for (auto* v : {&workspace.newton_residual, &workspace.newton_step, &workspace.newton_trial_force,
-                    &workspace.newton_trial_displacement, &workspace.newton_best_force, &workspace.polish_force,
-                    &workspace.polish_displacement})
+                    &workspace.newton_trial_displacement, &workspace.newton_best_force, &workspace.newton_force,
+                    &workspace.newton_displacement})
       v->resize(r);
     report.newton_iterations = semismooth_newton(problem, options, scales, force, u, report.residual, workspace);
     report.residual = residual();  // u is exact (made by displacement_into)

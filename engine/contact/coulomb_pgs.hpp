@@ -159,8 +159,8 @@ struct PgsWorkspace {
   std::vector<int> polish_state;        ///< per contact: 0 inactive, 1 stick, 2 slip
   std::vector<double> polish_direction; ///< per slip contact: mu times the unit slip-force direction
   std::vector<double> newton_matrix;    ///< the Newton step's generalised Jacobian, rows x rows
-  std::vector<double> newton_residual, newton_step, newton_trial_force, newton_trial_displacement,
-      newton_best_force;                ///< rows values each
+  std::vector<double> newton_force, newton_displacement, newton_residual, newton_step, newton_trial_force,
+      newton_trial_displacement, newton_best_force;  ///< rows values each: iterate, its u, phi, step, ...
   /// Reserves room for problems up to this size, so that later solves never allocate.
   void reserve(int contacts, int rows_per_contact);
 };
