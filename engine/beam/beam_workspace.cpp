@@ -90,6 +90,13 @@ void translate_all_nodes(BeamWorkspace& ws, const Eigen::Vector3d& move_mm) {
 }
 
 /// Largest rotation increment of any node, rad.
+double largest_translation(const std::vector<double>& d) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < d.size(); i += 6)
+    worst = std::max(worst, std::sqrt(d[i] * d[i] + d[i + 1] * d[i + 1] + d[i + 2] * d[i + 2]));
+  return worst;
+}
+
 double largest_rotation(const std::vector<double>& d) {
   double worst = 0.0;
   for (std::size_t i = 0; i < d.size(); i += 6)

@@ -94,6 +94,8 @@ void apply_increment(BeamWorkspace& ws, const std::vector<double>& d, double sca
 void translate_all_nodes(BeamWorkspace& ws, const Eigen::Vector3d& move_mm);
 /// Largest rotation increment of any node, rad.
 double largest_rotation(const std::vector<double>& d);
+/// Largest translation increment of any node, mm.
+double largest_translation(const std::vector<double>& d);
 /// Size of an update: the largest node move over the implant length, or the largest turn in rad.
 double scaled_increment(const std::vector<double>& d, double length_mm);
 

@@ -252,6 +252,7 @@ struct StepContext {
   int rows_per_contact;
   contact::PgsOptions pgs;
   double skin_mm;
+  double step_limit_mm;  ///< the farthest a Newton update moves a node (see contact_newton_update)
 };
 
 /// Merges two contact lists in point order (wall first for the same point) into `out`.
@@ -328,9 +329,9 @@ IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   return check;
 }
 
-/// Adds eps n n^T (`normal`) or eps (I - n n^T) at every contact to the tangent (distributed to
-/// the contact's two nodes); contact_newton_update does so when W has a non-positive normal or
-/// tangential diagonal.
+/// Adds eps n n^T (`normal`) or eps (I - n n^T) to the tangent at every contact, or only at those
+/// the warm start presses (`pressed_only`), distributed to the contact's two nodes;
+/// contact_newton_update does so when W has a non-positive normal or tangential diagonal.
 ///
 /// The beam's tangent knows nothing of the walls: an implant pushed against them carries an
 /// axial force above the buckling load of the same implant with no walls (a 25 mm cantilever
@@ -341,8 +342,16 @@ IterateCheck check_iterate(const StepContext& ctx, BeamWorkspace& ws, ContactWor
 /// force plus eps times the contact's normal motion in the step, which vanishes as Newton
 /// converges; and convergence is judged on the true residual r - H^T lambda. eps grows tenfold
 /// from the implant's force scale over its length until W's diagonal is positive.
-void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, bool normal, kernels::BlockTridiagonal& k) {
-  for (const Contact& c : cw.contacts) {
+///
+/// Only the pressed contacts get it while that is enough: at an open contact within the margin,
+/// or along a slipping one, the added stiffness holds back motion the step needs, and Newton
+/// falls to a linear rate (with it at every contact the built-in insertion took 20 iterations an
+/// increment and 17 step cuts; pressed only, 1-11 iterations and none).
+void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, bool normal, bool pressed_only,
+                           int rows_per_contact, kernels::BlockTridiagonal& k) {
+  for (std::size_t i = 0; i < cw.contacts.size(); ++i) {
+    const Contact& c = cw.contacts[i];
+    if (pressed_only && !(cw.force[i * rows_per_contact] > 0.0)) continue;
     // Normal: eps n n^T. Tangential: eps (I - n n^T) (the tangential motion of a Newton step
     // vanishes at convergence just as the normal one does).
     const Eigen::Matrix3d n_nt = c.normal * c.normal.transpose();
@@ -373,6 +382,9 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   // lost definiteness that the walls supply: their stiffness is added and both made again.
   // Normal and tangential stiffness grow separately: the tangential rows are the usual soft ones
   // (a pushed implant buckles sideways), and stiffening the normal with them slows Newton.
+  bool any_pressed = false;  // in the warm start (the last solve's forces, or the remembered ones)
+  for (int i = 0; i < m; ++i) any_pressed = any_pressed || cw.force[static_cast<std::size_t>(i) * k] > 0.0;
+  bool pressed_only = any_pressed;
   for (double added_normal = 0.0, added_tangent = 0.0;;) {
     for (std::size_t i = 0; i < ws.residual.size(); ++i) cw.free_increment[i] = -ws.residual[i];
     kernels::solve_in_place(ws.factor, cw.free_increment.data());             // free update
@@ -386,7 +398,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
         if (!(cw.delassus[static_cast<std::size_t>(i * k + r) * (m * k) + i * k + r] > 0.0))
           (r == 0 ? soft_normal : soft_tangent) = i;
     if (soft_normal < 0 && soft_tangent < 0) break;
-    if (added_normal == 0.0 && added_tangent == 0.0) ++out.stabilised_iterations;
+    if (added_normal == 0.0 && added_tangent == 0.0 && pressed_only == any_pressed) ++out.stabilised_iterations;
     const double first = ctx.force_scale_N / ctx.model.length_mm;
     for (const bool normal : {true, false}) {
       const int soft = normal ? soft_normal : soft_tangent;
@@ -394,6 +406,11 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
       double& added = normal ? added_normal : added_tangent;
       const double eps = added == 0.0 ? first : 10.0 * added;
       if (eps > 1e9 * ctx.force_scale_N) {
+        if (pressed_only) {  // not enough at the pressed contacts: at every contact, from the start
+          pressed_only = false;
+          added_normal = added_tangent = 0.0;
+          break;
+        }
         const Contact& c = cw.contacts[soft];
         out.reason = fmt::format(
             "contact at element {} (xi {:.3f}) has no {} compliance even with the walls' stiffness added "
@@ -401,7 +418,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
             c.normal.y(), c.normal.z());
         return false;
       }
-      add_contact_stiffness(cw, eps - added, normal, ws.stiffness);           // walls hold the mode
+      add_contact_stiffness(cw, eps - added, normal, pressed_only, k, ws.stiffness);  // walls hold the mode
       added = eps;
     }
     if (!kernels::factorize(ws.stiffness, ws.factor)) {
@@ -457,8 +474,14 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
     for (std::size_t i = 0; i < ws.increment.size(); ++i) ws.increment[i] = cw.contact_increment[i];
   }
   for (std::size_t i = 0; i < ws.increment.size(); ++i) ws.increment[i] += cw.free_increment[i];
+  // No node turns by more than a radian, and none moves farther than the search margin: the
+  // walls are known only within it, and a longer step (an indefinite tangent's soft mode, which
+  // the pressed contacts' stiffness does not hold) can carry the implant through a wall it has
+  // not seen. The single-linearisation mode takes its one step whole.
   const double turn = largest_rotation(ws.increment);
-  const double scale = turn > max_rotation_step_rad ? max_rotation_step_rad / turn : 1.0;
+  double scale = turn > max_rotation_step_rad ? max_rotation_step_rad / turn : 1.0;
+  const double move_mm = scale * largest_translation(ws.increment);
+  if (ctx.spec.mode != "single_linearisation" && move_mm > ctx.step_limit_mm) scale *= ctx.step_limit_mm / move_mm;
   apply_increment(ws, ws.increment, scale);                                   // dq_f + K^-1 H^T lambda
   return true;
 }
@@ -615,7 +638,7 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
   ContactWorkspace cw(model, contact_spec, membrane);
 
   StepContext ctx{model, contact_spec, wall, solver, Vector6::Zero(), 0.0, contact_spec.friction > 0.0 ? 3 : 1,
-                  contact::PgsOptions{}, 0.0};
+                  contact::PgsOptions{}, 0.0, 0.0};
   ctx.tip_load << load.tip_force_N, load.tip_moment_N_mm;
   // The residual's force scale: the tip load, or the force that bends the stiffest element by a
   // radian over the implant's length, whichever is larger (a push has no tip load).
@@ -630,6 +653,10 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
   double radius_max = 0.0;
   for (double r : cw.points.radius_mm) radius_max = std::max(radius_max, r);
   ctx.skin_mm = std::max(contact_spec.margin_mm, radius_max);
+  // With no margin no step is safe from unseen walls; the thinnest radius is then the scale.
+  double radius_min = radius_max;
+  for (double r : cw.points.radius_mm) radius_min = std::min(radius_min, r);
+  ctx.step_limit_mm = contact_spec.margin_mm > 0.0 ? contact_spec.margin_mm : radius_min;
 
   ContactStaticResult result;
   result.collision_points = cw.points.count();

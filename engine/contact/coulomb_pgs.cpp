@@ -653,26 +653,34 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
   // round-off, so that the forces are as exact as the sweeps' exact polish makes them.
   const double target = 1e-4 * options.tolerance;
   int it = 0;
+  double current_residual = residual;
   for (; it < options.newton_max_iterations && best_residual > target; ++it) {
-    natural_map_jacobian(p, scales, l, lu, J);
-    // Redundant contacts (points a radius apart on one facet) share their load in no unique way
-    // and make J singular: a diagonal shift of 1e-13 of its largest entry picks a near
-    // minimum-change step.
-    double largest = 0.0;
-    for (int r = 0; r < rows; ++r) largest = std::max(largest, std::abs(J[static_cast<long>(r) * rows + r]));
-    for (int r = 0; r < rows; ++r) J[static_cast<long>(r) * rows + r] += 1e-13 * largest;
-    for (int r = 0; r < rows; ++r) step[r] = -F[r];
-    if (!solve_dense_in_place(J, step, rows)) break;
-    double t = 1.0, trial_merit = 0.0;
+    // Redundant contacts (points a radius apart on one facet, or the planes of a crease) share
+    // their load in no unique way and make J singular. A diagonal shift proportional to the
+    // residual (Levenberg-Marquardt) keeps the step defined and still vanishes at the solution;
+    // when the line search fails the shift grows, towards a short, safe step.
+    double shift = std::min(options.newton_max_shift, options.newton_shift_per_residual * current_residual);
     bool accepted = false;
-    for (int back = 0; back < 30; ++back, t *= 0.5) {
-      for (int r = 0; r < rows; ++r) trial[r] = l[r] + t * step[r];
-      displacement_into(p, trial, trial_u);
-      natural_map(p, scales, trial, trial_u, F);
-      trial_merit = squared_norm(F, rows);
-      if (std::isfinite(trial_merit) && trial_merit <= (1.0 - 1e-4 * t) * merit) {
-        accepted = true;
-        break;
+    double trial_merit = 0.0;
+    for (int attempt = 0; attempt <= options.newton_shift_retries && !accepted; ++attempt) {
+      if (attempt > 0) shift = std::max(100.0 * shift, 1e-6);
+      natural_map(p, scales, l, lu, F);
+      natural_map_jacobian(p, scales, l, lu, J);
+      double largest = 0.0;
+      for (int r = 0; r < rows; ++r) largest = std::max(largest, std::abs(J[static_cast<long>(r) * rows + r]));
+      for (int r = 0; r < rows; ++r) J[static_cast<long>(r) * rows + r] += std::max(1e-13 * largest, shift);
+      for (int r = 0; r < rows; ++r) step[r] = -F[r];
+      if (!solve_dense_in_place(J, step, rows)) break;
+      double t = 1.0;
+      for (int back = 0; back < 30; ++back, t *= 0.5) {
+        for (int r = 0; r < rows; ++r) trial[r] = l[r] + t * step[r];
+        displacement_into(p, trial, trial_u);
+        natural_map(p, scales, trial, trial_u, F);
+        trial_merit = squared_norm(F, rows);
+        if (std::isfinite(trial_merit) && trial_merit <= (1.0 - 1e-4 * t) * merit) {
+          accepted = true;
+          break;
+        }
       }
     }
     if (!accepted) break;  // a kink or a near-singular Jacobian: the sweeps take over
@@ -680,6 +688,7 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
     std::copy(trial_u, trial_u + rows, lu);
     merit = trial_merit;
     const double r = residual_with_scales(p, scales, l, lu, options.force_floor_N, nullptr);
+    current_residual = r;
     if (r < best_residual) {
       best_residual = r;
       std::copy(l, l + rows, best);
@@ -783,6 +792,9 @@ PgsReport solve_contact_pgs(const ContactProblem& problem, const PgsOptions& opt
   if (options.stall_window < 0) fail("stall_window must be >= 0");
   if (!(options.stall_damping > 0.0 && options.stall_damping < 1.0)) fail("stall_damping must be in (0, 1)");
   if (!(options.min_relaxation > 0.0)) fail("min_relaxation must be > 0");
+  if (!(options.newton_shift_per_residual >= 0.0) || !(options.newton_max_shift >= 0.0))
+    fail("the Newton shift must be >= 0");
+  if (options.newton_shift_retries < 0) fail("newton_shift_retries must be >= 0");
 
   // resize() within the reserved capacity does not allocate.
   workspace.displacement_mm.resize(rows);

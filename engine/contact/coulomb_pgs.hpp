@@ -75,7 +75,10 @@
 /// phi's generalised Jacobian (rho_n W's row for a pressed normal, the identity for an open one;
 /// rho_t W's rows at stick; at slip the derivative of lambda_t - mu lambda_n z / |z|,
 /// z = lambda_t - rho_t u_t), solves with it by dense Gaussian elimination, and backtracks until
-/// |phi|^2 falls by the Armijo factor. Its best iterate, put on the cone, replaces the warm start
+/// |phi|^2 falls by the Armijo factor. Redundant contacts (several points on one element, the
+/// planes of a crease) make that Jacobian singular: its diagonal gets a Levenberg-Marquardt shift
+/// proportional to the current residual, which vanishes as Newton converges, and which grows
+/// 100-fold when the line search fails (newton_shift_retries times) before Newton gives up. Its best iterate, put on the cone, replaces the warm start
 /// if it lowers the residual; the sweeps then only run if it has not met the tolerance, so
 /// Newton's failures cost time, never correctness.
 ///
@@ -130,6 +133,11 @@ struct PgsOptions {
   /// Semismooth Newton iterations tried before any sweep (see "Newton" above); 0: none.
   int newton_max_iterations = 40;
   int newton_max_rows = 240;  ///< Newton only for problems of at most this many rows (dense LU)
+  /// Levenberg-Marquardt shift of the Newton Jacobian's diagonal per unit of the current
+  /// residual, capped at newton_max_shift (the Jacobian's rows are rho W or the identity: of order one).
+  double newton_shift_per_residual = 0.1;
+  double newton_max_shift = 1e-2;
+  int newton_shift_retries = 3;  ///< times a failed line search retries with a 100x larger shift
 };
 
 /// What a solve did. hit_iteration_cap is never silent: the caller must look at it.
