@@ -42,7 +42,10 @@ void ContactMemory::start_step() {
   // The planes that carried force at the end of the last step stay: the best first guess of the
   // new step's active set (without them, a point in a crease starts the step against one plane,
   // and the first update throws it through the other).
-  for (PointPlane& p : planes_) p.in_step = p.in_step && p.force[0] > 0.0;
+  for (PointPlane& p : planes_) {
+    p.in_step = p.in_step && p.force[0] > 0.0;
+    p.drops_in_step = 0;
+  }
 }
 
 void ContactMemory::merge(std::span<const Contact> detected, std::span<const Eigen::Vector3d> positions_mm,
@@ -96,12 +99,17 @@ void ContactMemory::merge(std::span<const Contact> detected, std::span<const Eig
       const double true_gap_bound_mm = matched[surface] >= 0 ? planes[matched[surface]].contact.gap_mm
                                        : near[surface]      ? -std::numeric_limits<double>::infinity()
                                                             : margin_mm;
-      bool keep = judged_gap_mm >= true_gap_bound_mm - kGapSlack_mm;
+      // A plane dropped once and met again in the same step is kept for the rest of it: the
+      // point is crossing a convex edge back and forth (each update against the edge's row
+      // drives it into the facet, whose row pushes it back past the edge), and Newton would
+      // cycle between the two sets until the step is cut to nothing.
+      bool keep = plane.drops_in_step > 0 || judged_gap_mm >= true_gap_bound_mm - kGapSlack_mm;
       for (std::size_t i = first; keep && i < contacts.size(); ++i)
         keep = contacts[i].surface != plane.contact.surface ||
                contacts[i].normal.dot(plane.contact.normal) < kSamePlaneCosine;
-      if (!keep) {
-        plane = PointPlane{};
+      if (!keep) {  // out of the set, but remembered: met again, it stays
+        plane.in_step = false;
+        ++plane.drops_in_step;
         continue;
       }
       emit(j);

@@ -14,7 +14,9 @@
 /// giving a row whose gap is the distance to that plane. The set only grows within a step, so
 /// Newton cannot cycle between sets. A remembered plane is dropped as soon as it is tighter than
 /// the wall (past a convex edge it would cut into free space), and when it repeats a plane the
-/// point already has (a flat wall cut into facets). A rim (an edge or vertex of the mesh's open
+/// point already has (a flat wall cut into facets). A plane dropped so and met again in the same
+/// step stays for the rest of it: the point is crossing a convex edge back and forth, and
+/// dropping it every other iterate is a cycle too. A rim (an edge or vertex of the mesh's open
 /// boundary) is judged by its own distance instead: a point wedged between two rims, as in the
 /// slot the basilar membrane spans, would otherwise drop one of them at every iterate. Planes
 /// are kept per surface (walls, membrane). The next load step starts afresh, keeping the planes
@@ -35,6 +37,7 @@ struct PointPlane {
   Contact contact;                 ///< relinearised at the latest iterate
   double force[3] = {0, 0, 0};     ///< (n, t1, t2) at the last solve: the warm start
   bool in_step = false;            ///< met in the current load step: it gives a row
+  int drops_in_step = 0;           ///< times it was judged tighter than the wall in this step
 };
 
 /// Per-run memory of the planes of every collision point; preallocated, no allocation after.

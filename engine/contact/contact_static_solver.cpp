@@ -234,6 +234,7 @@ struct NewtonOutcome {
   bool converged = false;
   int iterations = 0;
   int stabilised_iterations = 0;  ///< iterations whose tangent needed the walls' stiffness
+  int limited_iterations = 0;     ///< iterations whose update the step limit shortened
   double residual = 0.0;
   int contact_iterations = 0;
   bool contact_converged = true;
@@ -481,8 +482,11 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   const double turn = largest_rotation(ws.increment);
   double scale = turn > max_rotation_step_rad ? max_rotation_step_rad / turn : 1.0;
   const double move_mm = scale * largest_translation(ws.increment);
-  if (ctx.spec.mode != "single_linearisation" && move_mm > ctx.step_limit_mm) scale *= ctx.step_limit_mm / move_mm;
-  apply_increment(ws, ws.increment, scale);                                   // dq_f + K^-1 H^T lambda
+  if (ctx.spec.mode != "single_linearisation" && move_mm > ctx.step_limit_mm) {
+    scale *= ctx.step_limit_mm / move_mm;
+    ++out.limited_iterations;
+  }
+  apply_increment(ws, ws.increment, scale);                    // dq_f + K^-1 H^T lambda
   return true;
 }
 

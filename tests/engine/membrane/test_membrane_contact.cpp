@@ -151,6 +151,22 @@ TEST_CASE("A tool tilted toward the roof presses the membrane: force, deflection
   CHECK(aligned.peak_membrane_force_N < 0.1 * r.peak_membrane_force_N);
 }
 
+TEST_CASE("A steep, slippery tip in the corner of the wall and the membrane is followed, not cycled on",
+          "[membrane][insertion][contact]") {
+  // mu = 0.05 at 55 deg toward the roof: the tip slides into the corner where the membrane meets
+  // the wall and crosses a convex edge of the wall back and forth. Before the contact memory kept
+  // a plane dropped and met again within a step, Newton cycled between 6 and 7 contacts there
+  // (penetration 0.032 mm, then residual 1.08) and the run failed at 0.617 mm after 12 step cuts.
+  const std::string text = built_in_with(
+      {{"friction", "0.05"}, {"angle_deg", "55"}, {"azimuth_deg", "-90"}, {"target_depth_mm", "3"}});
+  const BeamScene scene = parse_scene_text(text, "corner.toml");
+  const InsertionResult r = insert(scene);
+  INFO(status_name(r.status) << " at " << r.depth_mm << " mm: " << r.reason);
+  CHECK(r.status != InsertionStatus::failed);
+  CHECK(r.depth_mm > 1.0);
+  check_invariants(scene, r);
+}
+
 TEST_CASE("A membrane contact above the rupture force ends the insertion as a rupture", "[membrane][insertion]") {
   const std::string text =
       built_in_with({{"angle_deg", "20"}, {"azimuth_deg", "-90"}, {"target_depth_mm", "6"}, {"rupture_force_mN", "0.001"}});
