@@ -110,6 +110,7 @@ void ContactMemory::merge(std::span<const Contact> detected, std::span<const Eig
       if (!keep) {  // out of the set, but remembered: met again, it stays
         plane.in_step = false;
         ++plane.drops_in_step;
+        std::fill(std::begin(plane.force), std::end(plane.force), 0.0);  // out of the solve: no warm start
         continue;
       }
       emit(j);

@@ -34,6 +34,7 @@ struct ContactWorkspace {
   std::unique_ptr<MembraneState> membrane_state;  ///< this run's compliance cache and field
   ProximityCache membrane_cache;
   std::vector<double> membrane_gap_shift;      ///< per contact: gap closed by the membrane's deflection
+  double base_move_mm = 0.0;                   ///< how far the clamp moves in the current load step
   ContactMemory memory;                        ///< planes met, and the warm start
   ContactMemory saved_memory;                  ///< at the last accepted step
   std::vector<int> rows;                       ///< selected block rows (free node - 1)
@@ -47,9 +48,9 @@ struct ContactWorkspace {
 
   ContactWorkspace(const BeamModel& model, const ContactSpec& spec, const MembraneGeometry* membrane_geometry)
       : points(sample_collision_points(model, spec.point_spacing)),
+        membrane(membrane_geometry),
         memory(points.count()),
-        saved_memory(points.count()),
-        membrane(membrane_geometry) {
+        saved_memory(points.count()) {
     const int m = points.count();  // typical most contacts; a crease adds more (ensure_capacity)
     const int nodes = model.elements.count() + 1;
     cache.reset(m);
@@ -234,7 +235,6 @@ struct NewtonOutcome {
   bool converged = false;
   int iterations = 0;
   int stabilised_iterations = 0;  ///< iterations whose tangent needed the walls' stiffness
-  int limited_iterations = 0;     ///< iterations whose update the step limit shortened
   double residual = 0.0;
   int contact_iterations = 0;
   bool contact_converged = true;
@@ -253,7 +253,7 @@ struct StepContext {
   int rows_per_contact;
   contact::PgsOptions pgs;
   double skin_mm;
-  double step_limit_mm;  ///< the farthest a Newton update moves a node (see contact_newton_update)
+  double step_limit_mm;  ///< the farthest a Newton update moves a node beyond the clamp's move (see contact_newton_update)
 };
 
 /// Merges two contact lists in point order (wall first for the same point) into `out`.
@@ -475,18 +475,21 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
     for (std::size_t i = 0; i < ws.increment.size(); ++i) ws.increment[i] = cw.contact_increment[i];
   }
   for (std::size_t i = 0; i < ws.increment.size(); ++i) ws.increment[i] += cw.free_increment[i];
-  // No node turns by more than a radian, and none moves farther than the search margin: the
-  // walls are known only within it, and a longer step (an indefinite tangent's soft mode, which
-  // the pressed contacts' stiffness does not hold) can carry the implant through a wall it has
-  // not seen. The single-linearisation mode takes its one step whole.
+  // No node turns by more than a radian, and none moves farther than the clamp's own move in
+  // this load step plus the search margin: the walls are known only within the margin, and a
+  // longer step (a soft mode of an indefinite tangent, which the pressed contacts' stiffness does
+  // not hold) can throw the implant through a wall it has not seen. The clamp's move is allowed
+  // on top because the predictor makes it unchecked anyway, and a wrapped rod dragged along by
+  // its clamp needs it. The single-linearisation mode takes its one step whole.
   const double turn = largest_rotation(ws.increment);
   double scale = turn > max_rotation_step_rad ? max_rotation_step_rad / turn : 1.0;
   const double move_mm = scale * largest_translation(ws.increment);
-  if (ctx.spec.mode != "single_linearisation" && move_mm > ctx.step_limit_mm) {
-    scale *= ctx.step_limit_mm / move_mm;
-    ++out.limited_iterations;
+  const double limit_mm = ctx.step_limit_mm + cw.base_move_mm;
+  if (ctx.spec.mode != "single_linearisation" && move_mm > limit_mm) {
+    scale *= limit_mm / move_mm;
+    spdlog::debug("update shortened to {:.3e} mm (it would move a node {:.3e} mm)", limit_mm, move_mm);
   }
-  apply_increment(ws, ws.increment, scale);                    // dq_f + K^-1 H^T lambda
+  apply_increment(ws, ws.increment, scale);                                   // dq_f + K^-1 H^T lambda
   return true;
 }
 
@@ -657,7 +660,8 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
   double radius_max = 0.0;
   for (double r : cw.points.radius_mm) radius_max = std::max(radius_max, r);
   ctx.skin_mm = std::max(contact_spec.margin_mm, radius_max);
-  // With no margin no step is safe from unseen walls; the thinnest radius is then the scale.
+  // The search margin; with no margin no step is safe from unseen walls, and the thinnest
+  // radius is then the scale.
   double radius_min = radius_max;
   for (double r : cw.points.radius_mm) radius_min = std::min(radius_min, r);
   ctx.step_limit_mm = contact_spec.margin_mm > 0.0 ? contact_spec.margin_mm : radius_min;
@@ -668,6 +672,8 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
   double increment = nominal_increment;
   double load_factor = 0.0;
   int cuts = 0;
+  int creeping = 0;          // consecutive accepted steps below nominal_increment / kCreepCut
+  std::string last_failure;  // why the last attempt that was cut failed
   collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.step_start_mm);
   while (load_factor < 1.0) {
     double target = load_factor + increment;
@@ -679,8 +685,10 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     const long long membrane_made0 = cw.membrane_cache.queries_made, membrane_skipped0 = cw.membrane_cache.queries_skipped;
     // Predictor: the clamp moves to its new place, and the whole implant moves with it.
     translate_all_nodes(ws, (target - load_factor) * load.base_displacement_mm);
+    cw.base_move_mm = (target - load_factor) * load.base_displacement_mm.norm();
     const NewtonOutcome o = newton_with_contact(ctx, ws, cw, target, result.residual_history);
     if (!o.converged) {
+      last_failure = o.reason;
       ws.restore();
       cw.saved_memory.copy_to(cw.memory);
       cw.cache.reset(cw.points.count());
@@ -712,9 +720,18 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     result.steps.push_back(rec);
     collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.step_start_mm);
     cuts = 0;
+    const double accepted_increment = increment;
     increment = std::min(nominal_increment, 2.0 * increment);
     if (observer && !observer(AcceptedStep{result.steps.back(), ws.x, ws.y, ws.z})) {
       result.stopped = load_factor < 1.0;
+      break;
+    }
+    creeping = accepted_increment < nominal_increment / kCreepCut ? creeping + 1 : 0;
+    if (creeping >= kCreepSteps && load_factor < 1.0) {
+      result.failure_reason = fmt::format(
+          "creep at load factor {:.6g}: the last {} load steps each advanced it less than 1/{} of the nominal "
+          "increment {:.3g}; the next attempt failed with: {}", load_factor, creeping, kCreepCut, nominal_increment,
+          last_failure);
       break;
     }
   }

@@ -28,6 +28,13 @@
 
 namespace cisim {
 
+/// Creep: kCreepSteps accepted load steps in a row, each below the nominal increment divided by
+/// kCreepCut, end a solve as failed. Every other attempt converging at a tiny increment and the
+/// next failing would otherwise run for hours. (An insertion applies the same numbers first, to
+/// tell a stopped tip from a solver that cannot follow.)
+inline constexpr int kCreepSteps = 16;
+inline constexpr int kCreepCut = 64;
+
 /// One accepted load step, with the diagnostics that show Signorini, Coulomb and balance held.
 struct ContactStepRecord {
   double load_factor = 0.0;

@@ -66,10 +66,8 @@ double tip_turn_deg(const AcceptedStep& s, double length_mm) {
   return std::acos(std::clamp(tip_dir.dot(back_dir), -1.0, 1.0)) / kDeg;
 }
 
-/// Creep: this many consecutive increments, each below the push step divided by kCreepCut,
-/// decide the run (see run_insertion).
-constexpr int kCreepIncrements = 16;
-constexpr int kCreepCut = 64;
+/// Creep (kCreepSteps increments in a row, each below the push step / kCreepCut, from
+/// contact_static_solver.hpp) decides the run here, before the solver itself would give up.
 
 /// The longest last stretch of tool advance X (mm) over which the tip moved less than
 /// `fraction` X; 0 if there is none of at least 1 um (shorter ones are too short to judge: the
@@ -242,7 +240,7 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
     // advances. Left alone this runs for minutes; the outcome is decided from what the tip did.
     const double advance = result.increments.size() > 1 ? d - result.increments[result.increments.size() - 2].depth_mm : d;
     creeping = advance < spec.step_mm / kCreepCut ? creeping + 1 : 0;
-    if (!decided && creeping >= kCreepIncrements) {
+    if (!decided && creeping >= kCreepSteps) {
       const double stalled_mm = trailing_stall_mm(result.increments, spec.stall_fraction);
       const std::string crept = fmt::format("the last {} increments each advanced the tool less than {:.4f} mm "
                                             "(1/{} of the push step)", creeping, spec.step_mm / kCreepCut, kCreepCut);

@@ -255,6 +255,7 @@ TEST_CASE("Stress: a rod pushed into the real segmented cochlea at mu = 0.65 and
   // along +x, here with its whole 20 mm outside and pushed 6 mm in: the mesh is open, has
   // non-manifold edges and large holes. What must hold: no NaN, no explosion, and either an
   // equilibrium that satisfies the invariants or a failure that says why.
+  if (std::getenv("CISIM_TEST_DEBUG")) spdlog::set_level(spdlog::level::debug);
   const auto wall_path = cisim::test::shared_data_file("beamadapter-cochlea/cochlea_wall.obj");
   if (!wall_path) return;
   const SurfaceIndex wall(cisim::load_mesh(*wall_path));
