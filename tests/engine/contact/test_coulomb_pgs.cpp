@@ -105,6 +105,48 @@ OwnedProblem random_friction_problem(int m, std::uint64_t seed) {
   return p;
 }
 
+/// Redundant contacts, as a pushed implant in a faceted lumen gives them: `nodes` nodes with a
+/// random SPD 3x3-block compliance G; per node interval, three points at random xi (H interpolates
+/// the two nodes), each pressed against a crease of two planes 25 deg apart whose bisector is within
+/// 30 deg of +z. W = H G H^T has 18 rows per interval but rank at most 3 per node. b_n in
+/// [-0.05, 0.05] mm, b_t in [-0.02, 0.02] mm, mu in [0.1, 0.6]; pushing everything up is feasible.
+OwnedProblem redundant_contacts_problem(int nodes, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0), gap(-0.05, 0.05), slip(-0.02, 0.02), mu(0.1, 0.6);
+  const RowMatrix g = random_spd(3 * nodes, rng);
+  const int points = 3 * (nodes - 1), m = 2 * points;
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(3 * m, 3 * nodes);  // contact frame rows x node dofs
+  const double half_crease = 12.5 * std::numbers::pi / 180.0;
+  for (int k = 0; k < points; ++k) {
+    const int node = k / 3;
+    const double xi = unit(rng), tilt = std::acos(1.0 - unit(rng) * (1.0 - std::cos(std::numbers::pi / 6))),
+                 turn = 2.0 * std::numbers::pi * unit(rng);
+    const Eigen::Vector3d bisector(std::sin(tilt) * std::cos(turn), std::sin(tilt) * std::sin(turn), std::cos(tilt));
+    const Eigen::Vector3d across = bisector.cross(Eigen::Vector3d::UnitX()).normalized();
+    for (int side = 0; side < 2; ++side) {
+      const int c = 2 * k + side;
+      const double a = side == 0 ? half_crease : -half_crease;
+      const Eigen::Vector3d n = (std::cos(a) * bisector + std::sin(a) * across).normalized();
+      const Eigen::Vector3d t1 = n.cross(Eigen::Vector3d::UnitX()).normalized(), t2 = n.cross(t1);
+      for (int r = 0; r < 3; ++r) {
+        const Eigen::Vector3d f = r == 0 ? n : r == 1 ? t1 : t2;
+        h.block<1, 3>(3 * c + r, 3 * node) = (1.0 - xi) * f.transpose();
+        h.block<1, 3>(3 * c + r, 3 * node + 3) = xi * f.transpose();
+      }
+    }
+  }
+  OwnedProblem p;
+  p.contacts = m;
+  p.w = h * Eigen::MatrixXd(g) * h.transpose();
+  for (int c = 0; c < m; ++c) {
+    p.b.push_back(gap(rng));
+    p.b.push_back(slip(rng));
+    p.b.push_back(slip(rng));
+    p.mu.push_back(mu(rng));
+  }
+  return p;
+}
+
 /// The frictionless LCP 0 <= l _|_ W l + b >= 0 by enumeration of the 2^m active sets.
 Eigen::VectorXd brute_force_lcp(const Eigen::MatrixXd& w, const Eigen::VectorXd& b) {
   const int m = static_cast<int>(b.size());
@@ -624,4 +666,30 @@ TEST_CASE("Semismooth Newton solves frictional problems that the sweeps cycle on
   both.max_iterations = 20000;
   for (int m : {1, 3, 10, 30, 60})
     for (unsigned seed = 1; seed <= 10; ++seed) CHECK(solve(random_friction_problem(m, 1000 * m + seed), both).report.converged);
+}
+
+TEST_CASE("Redundant contacts (a rank-deficient W): Newton alone solves them to Signorini and Coulomb",
+          "[contact][pgs][newton]") {
+  // Three points per element interval, each in a crease of two planes: W has 18 rows per interval
+  // and rank 3 per node, as in a pushed implant. Newton alone (no sweep), from a cold start.
+  PgsOptions newton_only;
+  newton_only.tolerance = 1e-10;
+  newton_only.max_iterations = 0;
+  int solved = 0, total = 0;
+  for (int nodes : {3, 5, 7}) {  // up to 216 rows: Newton's limit is 240
+    for (unsigned seed = 1; seed <= 10; ++seed) {
+      const OwnedProblem p = redundant_contacts_problem(nodes, 100 * nodes + seed);
+      ++total;
+      const Solution s = solve(p, newton_only);
+      if (!s.report.converged) continue;
+      ++solved;
+      std::vector<double> u(p.view().rows());
+      const auto inv = cisim::contact::evaluate_contact_invariants(p.view(), s.force, u);
+      CHECK(inv.max_penetration_mm <= 1e-9);
+      CHECK(inv.max_negative_force_N == 0.0);
+      CHECK(inv.max_cone_violation_N <= 1e-12);
+    }
+  }
+  INFO("Newton alone: " << solved << " of " << total);
+  CHECK(solved >= total * 9 / 10);
 }

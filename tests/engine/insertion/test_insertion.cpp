@@ -117,6 +117,28 @@ TEST_CASE("A frictionless aligned insertion into the built-in cochlea completes,
   check_invariants(scene, r);
 }
 
+TEST_CASE("The built-in insertion at mu = 0.25 needs no step cut and few Newton iterations", "[insertion][contact]") {
+  // The pushed implant is past its free buckling load, so its tangent needs the walls' stiffness.
+  // Given to every contact within the margin, that stiffness held back open and slipping contacts:
+  // Newton converged linearly, 17 increments used all 30 iterations and were cut, and 232 contact
+  // solves hit the 1000-sweep cap. Now only pressed contacts get it.
+  const BeamScene scene = parse_scene_text(built_in_with(0.25, 0.0, 0.0, 8.5), "test.toml");
+  const InsertionResult r = insert(scene);
+  INFO(status_name(r.status) << ": " << r.reason);
+  REQUIRE(r.status == InsertionStatus::complete);
+  int cuts = 0, worst_newton = 0, unconverged_solves = 0;
+  for (const ContactStepRecord& s : r.solve.steps) {
+    cuts += s.cuts_before;
+    worst_newton = std::max(worst_newton, s.newton_iterations);
+    unconverged_solves += s.contact_converged ? 0 : 1;
+  }
+  INFO(r.solve.steps.size() << " increments, " << cuts << " cuts, at most " << worst_newton << " Newton iterations");
+  CHECK(cuts == 0);
+  CHECK(worst_newton <= 15);
+  CHECK(unconverged_solves == 0);
+  check_invariants(scene, r);
+}
+
 TEST_CASE("The insertion force rises with depth and with friction", "[insertion]") {
   const BeamScene frictionless = parse_scene_text(built_in_with(0.0, 0.0, 0.0, 7.5), "test.toml");
   const BeamScene rough = parse_scene_text(built_in_with(0.25, 0.0, 0.0, 7.5), "test.toml");
