@@ -92,7 +92,7 @@ TEST_CASE("Insertion pose: the axis makes the insertion angle with the entry tan
   const Eigen::Vector3d m_perp = (cochlea.modiolar_axis - cochlea.modiolar_axis.dot(t) * t).normalized();
   const Eigen::Vector3d e_out = t.cross(m_perp);
   CHECK(e_out.dot(cochlea.entry_point_mm - cochlea.modiolus_origin_mm) > 0.0);
-  auto tool_side = [&](double azimuth) {
+  auto tool_side = [&](double azimuth) -> Eigen::Vector3d {  // a vector, not an expression of a temporary
     InsertionSpec spec = scene.insertion;
     spec.angle_deg = 45.0;
     spec.azimuth_deg = azimuth;
