@@ -437,6 +437,50 @@ bool solve_dense_in_place(double* a, double* b, int n) {
   return true;
 }
 
+/// Solves a x = b in place like solve_dense_in_place, first taking out the rows that are unit rows
+/// but for their diagonal (an open contact's in Newton's Jacobian: its force stays zero): their
+/// unknowns are b_r / a_rr, and the others come from the smaller system of the remaining rows and
+/// columns, compacted into a's leading block. `coupled` is scratch of n ints.
+bool solve_dense_without_unit_rows(double* a, double* b, int n, int* coupled) {
+  int k = 0;
+  for (int r = 0; r < n; ++r) {
+    const double* row = a + static_cast<long>(r) * n;
+    bool unit = true;
+    for (int j = 0; j < n && unit; ++j) unit = j == r || row[j] == 0.0;
+    if (unit) {
+      if (!(std::abs(row[r]) > 0.0)) return false;
+      b[r] /= row[r];
+    } else {
+      coupled[k++] = r;
+    }
+  }
+  if (k == n) return solve_dense_in_place(a, b, n);
+  // The decoupled unknowns move to the right-hand side: b_e -= a_er x_r (a unit row's x is known).
+  for (int e = 0; e < k; ++e) {
+    const double* row = a + static_cast<long>(coupled[e]) * n;
+    double v = b[coupled[e]];
+    for (int j = 0, q = 0; j < n; ++j) {
+      if (q < k && coupled[q] == j) {
+        ++q;
+        continue;
+      }
+      v -= row[j] * b[j];
+    }
+    b[coupled[e]] = v;
+  }
+  // Compact the coupled block into a's first k x k entries (row-major, stride k). Each entry moves
+  // to an index no larger than its own, and rows are visited in order: nothing is overwritten
+  // before it is read.
+  for (int e = 0; e < k; ++e)
+    for (int q = 0; q < k; ++q) a[static_cast<long>(e) * k + q] = a[static_cast<long>(coupled[e]) * n + coupled[q]];
+  // The reduced right-hand side, gathered to the front of a scratch row of b's own values.
+  double* rhs = a + static_cast<long>(k) * k;  // after the compacted block: k values fit (n^2 - k^2 >= k)
+  for (int e = 0; e < k; ++e) rhs[e] = b[coupled[e]];
+  if (!solve_dense_in_place(a, rhs, k)) return false;
+  for (int e = 0; e < k; ++e) b[coupled[e]] = rhs[e];
+  return true;
+}
+
 /// Builds and solves the square system of the polish for the contact states in ws.polish_state
 /// (0 inactive, 1 stick, 2 slip along ws.polish_direction); writes the trial forces. False if the
 /// system is empty, too large or singular.
@@ -670,7 +714,7 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
       for (int r = 0; r < rows; ++r) largest = std::max(largest, std::abs(J[static_cast<long>(r) * rows + r]));
       for (int r = 0; r < rows; ++r) J[static_cast<long>(r) * rows + r] += std::max(1e-13 * largest, shift);
       for (int r = 0; r < rows; ++r) step[r] = -F[r];
-      if (!solve_dense_in_place(J, step, rows)) break;
+      if (!solve_dense_without_unit_rows(J, step, rows, ws.newton_coupled_row.data())) break;
       double t = 1.0;
       for (int back = 0; back < 30; ++back, t *= 0.5) {
         for (int r = 0; r < rows; ++r) trial[r] = l[r] + t * step[r];
@@ -754,6 +798,7 @@ void PgsWorkspace::reserve(int contacts, int rows_per_contact) {
                   &newton_trial_displacement, &newton_best_force})
     v->reserve(rows);
   newton_matrix.reserve(rows * rows);
+  newton_coupled_row.reserve(rows);
 }
 
 ContactStatus classify_contact(double normal_force_N, double tangential_force_N, double mu) {
@@ -830,6 +875,7 @@ PgsReport solve_contact_pgs(const ContactProblem& problem, const PgsOptions& opt
   if (newton && !report.converged && !report.non_finite) {  // within the reserved capacity: no allocation
     const std::size_t r = static_cast<std::size_t>(rows);
     workspace.newton_matrix.resize(r * r);
+    workspace.newton_coupled_row.resize(r);
     for (auto* v : {&workspace.newton_residual, &workspace.newton_step, &workspace.newton_trial_force,
                     &workspace.newton_trial_displacement, &workspace.newton_best_force, &workspace.newton_force,
                     &workspace.newton_displacement})

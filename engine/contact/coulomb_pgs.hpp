@@ -169,6 +169,7 @@ struct PgsWorkspace {
   std::vector<double> newton_matrix;    ///< the Newton step's generalised Jacobian, rows x rows
   std::vector<double> newton_force, newton_displacement, newton_residual, newton_step, newton_trial_force,
       newton_trial_displacement, newton_best_force;  ///< rows values each: iterate, its u, phi, step, ...
+  std::vector<int> newton_coupled_row;  ///< the Jacobian's rows that are not unit rows (open contacts')
   /// Reserves room for problems up to this size, so that later solves never allocate.
   void reserve(int contacts, int rows_per_contact);
 };
