@@ -730,7 +730,7 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     if (creeping >= kCreepSteps && load_factor < 1.0) {
       result.failure_reason = fmt::format(
           "creep at load factor {:.6g}: the last {} load steps each advanced it less than 1/{} of the nominal "
-          "increment {:.3g}; the next attempt failed with: {}", load_factor, creeping, kCreepCut, nominal_increment,
+          "increment {:.3g}; the last attempt that was cut failed with: {}", load_factor, creeping, kCreepCut, nominal_increment,
           last_failure);
       break;
     }

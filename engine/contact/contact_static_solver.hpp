@@ -9,7 +9,8 @@
 /// tangent K; take the free update dq_f = -K^-1 r; build W = H K^-1 H^T from selected blocks of
 /// K^-1 (O(n + m^2), kernels/block_tridiagonal_inverse.hpp) and b = gap + H dq_f (normal) or
 /// slip-since-step-start + H dq_f (tangential); solve for the contact forces lambda; update by
-/// dq = dq_f + K^-1 H^T lambda. "coupled" mode iterates until the residual r - H^T lambda, the
+/// dq = dq_f + K^-1 H^T lambda, shortened so that no node moves farther than the search margin plus
+/// the clamp's move in the load step (walls are known only within the margin). "coupled" mode iterates until the residual r - H^T lambda, the
 /// contact solve and the gaps all converge; "single_linearisation" does one iteration per load
 /// step (SOFA's scheme), whose error a test measures.
 
