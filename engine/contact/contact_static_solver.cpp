@@ -722,7 +722,9 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     cuts = 0;
     const double accepted_increment = increment;
     increment = std::min(nominal_increment, 2.0 * increment);
-    if (observer && !observer(AcceptedStep{result.steps.back(), ws.x, ws.y, ws.z})) {
+    const std::span<const double> membrane_field =
+        cw.membrane ? std::span<const double>(cw.membrane_state->displacement) : std::span<const double>();
+    if (observer && !observer(AcceptedStep{result.steps.back(), ws.x, ws.y, ws.z, membrane_field})) {
       result.stopped = load_factor < 1.0;
       break;
     }

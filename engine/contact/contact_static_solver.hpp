@@ -106,6 +106,8 @@ struct ContactStaticResult {
 struct AcceptedStep {
   const ContactStepRecord& record;
   std::span<const double> x_mm, y_mm, z_mm;  ///< node positions, base (0) to tip
+  /// The membrane's displacement at this step (kShellDofs per vertex); empty without a membrane.
+  std::span<const double> membrane_displacement = {};
 };
 
 /// Called after each accepted step; false stops the solve there (ContactStaticResult::stopped).

@@ -138,6 +138,8 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
   // in the step loop unless the solve cuts more often than that.
   result.increments.reserve(2 * static_cast<std::size_t>(placed.load.steps));
   if (keep_frames) result.frames_mm.reserve(result.increments.capacity() * 3 * (model.elements.count() + 1));
+  if (keep_frames && membrane)
+    result.membrane_frames_mm.reserve(result.increments.capacity() * 3 * membrane->model.vertex_count());
   const Eigen::Vector3d tip_start = cochlea.entry_point_mm - spec.start_gap_mm * result.pose.axis;
   double last_angle_rad = polar_angle_rad(cochlea, tip_start);
   double swept_rad = 0.0;
@@ -188,6 +190,9 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
     if (keep_frames) {
       for (std::size_t n = 0; n < step.x_mm.size(); ++n)
         result.frames_mm.insert(result.frames_mm.end(), {step.x_mm[n], step.y_mm[n], step.z_mm[n]});
+      for (std::size_t v = 0; v + kShellDofs <= step.membrane_displacement.size(); v += kShellDofs)
+        result.membrane_frames_mm.insert(result.membrane_frames_mm.end(), step.membrane_displacement.begin() + v,
+                                         step.membrane_displacement.begin() + v + 3);
     }
     result.peak_insertion_force_N = std::max(result.peak_insertion_force_N, inc.insertion_force_N);
     result.peak_wall_force_N = std::max(result.peak_wall_force_N, inc.wall_normal_force_N);

@@ -113,6 +113,9 @@ struct InsertionResult {
   std::vector<InsertionIncrement> increments;
   /// With keep_frames: every increment's node positions, increments x nodes x 3 (mm), row-major.
   std::vector<double> frames_mm;
+  /// With keep_frames and a membrane: every increment's membrane displacement, increments x
+  /// vertices x 3 (mm, the translations only), row-major.
+  std::vector<double> membrane_frames_mm;
   ContactStaticResult solve;          ///< the steps, final state and contacts
 };
 

@@ -239,6 +239,7 @@ int run_insertion(const cisim::BeamScene& scene, const std::string& out, bool fr
                "friction {:.3g}",
                in.angle_deg, in.azimuth_deg, in.target_depth_mm, in.step_mm, in.speed_mm_s, scene.contact.friction);
   const cisim::InsertionResult result = cisim::run_insertion(scene, g->cochlea, g->wall, frames, g->membrane.get());
+  const cisim::TriangleMesh* frames_membrane = frames && g->membrane ? &g->membrane->index.mesh() : nullptr;
   for (const auto& i : result.increments) {
     spdlog::info("  depth {:7.3f} mm  t {:6.2f} s  insertion force {:8.3f} mN  wall {:8.3f} mN  {:3} contacts  "
                  "angular depth {:6.1f} deg  tip [{:8.4f}, {:8.4f}, {:8.4f}] mm  {} Newton{}",
@@ -253,10 +254,10 @@ int run_insertion(const cisim::BeamScene& scene, const std::string& out, bool fr
   }
   try {
     cisim::write_insertion_result(out, scene, result, cisim::to_toml(scene), build_info(),
-                                  frames ? &g->cochlea.wall : nullptr);
+                                  frames ? &g->cochlea.wall : nullptr, frames_membrane);
     if (frames) {
       const std::string xmf = std::filesystem::path(out).replace_extension(".xmf").string();
-      cisim::write_frames_xdmf(xmf, out, result, g->cochlea.wall);
+      cisim::write_frames_xdmf(xmf, out, result, g->cochlea.wall, frames_membrane);
       spdlog::info("wrote {} ({} frames for ParaView, pointing into {})", xmf, result.increments.size(), out);
     }
   } catch (const std::exception& e) {
@@ -462,8 +463,8 @@ int main(int argc, char** argv) {
   run->add_flag("-q,--quiet", quiet, "print only warnings and errors");
   run->add_flag("-v,--verbose", verbose, "also print every Newton and contact iteration (debug)");
   bool frames = false;
-  run->add_flag("--frames", frames, "an insertion also writes every increment's centreline and the walls (/frames) "
-                                    "and an XDMF sidecar <out>.xmf for ParaView");
+  run->add_flag("--frames", frames, "an insertion also writes every increment's centreline, the walls and the deflected "
+                                    "membrane (/frames) and an XDMF sidecar <out>.xmf for ParaView");
 
   std::string geometry_scene, geometry_out;
   auto* geometry = app.add_subcommand("geometry", "Build the scene's cochlea and export its walls and membrane (no scene: the built-in cochlea)");

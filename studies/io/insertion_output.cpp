@@ -118,14 +118,14 @@ void write_summary(h5::Writer& out, const InsertionResult& r) {
 
 void write_insertion_result(const std::string& path, const BeamScene& scene, const InsertionResult& result,
                             const std::string& resolved_scene_toml, const std::string& build_info,
-                            const TriangleMesh* frames_wall) {
+                            const TriangleMesh* frames_wall, const TriangleMesh* frames_membrane) {
   h5::Writer out = h5::Writer::create(path);
   h5_layout::write_root_attributes(out, scene, status_name(result.status), resolved_scene_toml, build_info);
   write_contact_groups(out, scene, result.solve);
   write_increments(out, result.increments);
   if (result.has_membrane) write_membrane_increments(out, result.increments);
   write_summary(out, result);
-  if (frames_wall != nullptr && !result.frames_mm.empty()) write_frames(out, result, *frames_wall);
+  if (frames_wall != nullptr && !result.frames_mm.empty()) write_frames(out, result, *frames_wall, frames_membrane);
   out.commit();
 }
 

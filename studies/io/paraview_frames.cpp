@@ -20,9 +20,35 @@ std::size_t frame_nodes(const InsertionResult& r) {
   return r.increments.empty() ? 0 : r.frames_mm.size() / (3 * r.increments.size());
 }
 
+/// Whether the frames carry a membrane: one is given, and every increment kept a displacement of
+/// its every vertex.
+bool has_membrane_frames(const InsertionResult& r, const TriangleMesh* membrane) {
+  return membrane != nullptr && !r.increments.empty() &&
+         r.membrane_frames_mm.size() == r.increments.size() * 3 * membrane->vertices_mm.size();
+}
+
+/// Writes a mesh's triangles as rows of three vertex indices.
+void write_triangles(h5::Writer& out, const std::string& path, const TriangleMesh& mesh, const std::string& what) {
+  std::vector<int> triangles;
+  for (const auto& t : mesh.triangles) triangles.insert(triangles.end(), t.begin(), t.end());
+  out.create_rows(path, mesh.triangles.size(), 3, "1", true);
+  out.write_rows(path, 0, mesh.triangles.size(), triangles.data());
+  out.write_attribute(path, "description", what);
+}
+
+/// The XDMF DataItem of rows [first, first + rows) of `dataset`, an HDF5 dataset of `total` rows of
+/// 3 doubles.
+std::string hyperslab_rows(const std::string& dataset, std::size_t first, std::size_t rows, std::size_t total) {
+  return fmt::format("     <DataItem ItemType=\"HyperSlab\" Dimensions=\"{1} 3\">\n"
+                     "      <DataItem Dimensions=\"3 2\" Format=\"XML\">{0} 0 1 1 {1} 3</DataItem>\n"
+                     "      <DataItem Dimensions=\"{2} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{3}</DataItem>\n"
+                     "     </DataItem>\n",
+                     first, rows, total, dataset);
+}
+
 }  // namespace
 
-void write_frames(h5::Writer& out, const InsertionResult& r, const TriangleMesh& wall) {
+void write_frames(h5::Writer& out, const InsertionResult& r, const TriangleMesh& wall, const TriangleMesh* membrane) {
   const std::size_t frames = r.increments.size(), nodes = frame_nodes(r);
   out.write_matrix("/frames/centreline_mm", r.frames_mm.data(), frames * nodes, 3, "mm");
   out.write_attribute("/frames/centreline_mm", "description",
@@ -41,15 +67,28 @@ void write_frames(h5::Writer& out, const InsertionResult& r, const TriangleMesh&
   for (const Eigen::Vector3d& v : wall.vertices_mm) vertices.insert(vertices.end(), {v.x(), v.y(), v.z()});
   out.write_matrix("/frames/wall/vertices_mm", vertices.data(), wall.vertices_mm.size(), 3, "mm");
   out.write_attribute("/frames/wall/vertices_mm", "description", "the wall mesh's vertices, x y z");
-  std::vector<int> triangles;
-  for (const auto& t : wall.triangles) triangles.insert(triangles.end(), t.begin(), t.end());
-  out.create_rows("/frames/wall/triangles", wall.triangles.size(), 3, "1", true);
-  out.write_rows("/frames/wall/triangles", 0, wall.triangles.size(), triangles.data());
-  out.write_attribute("/frames/wall/triangles", "description", "the wall mesh's triangles, as vertex indices");
+  write_triangles(out, "/frames/wall/triangles", wall, "the wall mesh's triangles, as vertex indices");
+  if (!has_membrane_frames(r, membrane)) return;
+  const std::size_t membrane_vertices = membrane->vertices_mm.size();
+  std::vector<double> positions(r.membrane_frames_mm.size());
+  for (std::size_t f = 0; f < frames; ++f)
+    for (std::size_t v = 0; v < membrane_vertices; ++v)
+      for (int d = 0; d < 3; ++d) {
+        const std::size_t i = 3 * (f * membrane_vertices + v) + d;
+        positions[i] = membrane->vertices_mm[v][d] + r.membrane_frames_mm[i];
+      }
+  out.write_matrix("/frames/membrane/positions_mm", positions.data(), frames * membrane_vertices, 3, "mm");
+  out.write_attribute("/frames/membrane/positions_mm", "description",
+                      fmt::format("the membrane's vertices, deflected, x y z of every increment: rows i * {} to "
+                                  "(i + 1) * {} - 1 are increment i", membrane_vertices, membrane_vertices));
+  out.write_matrix("/frames/membrane/displacement_mm", r.membrane_frames_mm.data(), frames * membrane_vertices, 3, "mm");
+  out.write_attribute("/frames/membrane/displacement_mm", "description",
+                      "the membrane's displacement from rest, the same rows as positions_mm");
+  write_triangles(out, "/frames/membrane/triangles", *membrane, "the membrane's triangles, as vertex indices");
 }
 
 void write_frames_xdmf(const std::string& xmf_path, const std::string& h5_path, const InsertionResult& r,
-                       const TriangleMesh& wall) {
+                       const TriangleMesh& wall, const TriangleMesh* membrane) {
   namespace fs = std::filesystem;
   const std::string h5 = fs::path(h5_path).filename().string();
   const std::size_t frames = r.increments.size(), nodes = frame_nodes(r);
@@ -79,7 +118,27 @@ void write_frames_xdmf(const std::string& xmf_path, const std::string& h5_path, 
                      i, fmt::format("{:.17g}", r.increments[i].time_s), nodes > 0 ? nodes - 1 : 0, nodes, i * nodes, h5,
                      frames * nodes);
   }
-  x += "  </Grid>\n </Domain>\n</Xdmf>\n";
+  x += "  </Grid>\n";
+  if (has_membrane_frames(r, membrane)) {
+    const std::size_t vertices = membrane->vertices_mm.size(), triangles = membrane->triangles.size();
+    x += "  <Grid Name=\"membrane\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (std::size_t i = 0; i < frames; ++i) {
+      x += fmt::format("   <Grid Name=\"increment {0}\" GridType=\"Uniform\">\n"
+                       "    <Time Value=\"{1}\"/>\n"
+                       "    <Topology TopologyType=\"Triangle\" NumberOfElements=\"{2}\">\n"
+                       "     <DataItem Dimensions=\"{2} 3\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">{3}:/frames/membrane/triangles</DataItem>\n"
+                       "    </Topology>\n"
+                       "    <Geometry GeometryType=\"XYZ\">\n{4}"
+                       "    </Geometry>\n"
+                       "    <Attribute Name=\"displacement_mm\" AttributeType=\"Vector\" Center=\"Node\">\n{5}"
+                       "    </Attribute>\n   </Grid>\n",
+                       i, fmt::format("{:.17g}", r.increments[i].time_s), triangles, h5,
+                       hyperslab_rows(h5 + ":/frames/membrane/positions_mm", i * vertices, vertices, frames * vertices),
+                       hyperslab_rows(h5 + ":/frames/membrane/displacement_mm", i * vertices, vertices, frames * vertices));
+    }
+    x += "  </Grid>\n";
+  }
+  x += " </Domain>\n</Xdmf>\n";
   const std::string temp = xmf_path + ".tmp-" + std::to_string(::getpid());
   {
     std::ofstream out(temp, std::ios::binary);

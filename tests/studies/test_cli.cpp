@@ -98,13 +98,19 @@ TEST_CASE("The printed example scene runs as a file", "[cli]") {
   CHECK(std::filesystem::exists(run.output_path));
 }
 
-TEST_CASE("cisim run --frames writes every increment's centreline and an XDMF sidecar for ParaView", "[cli]") {
+TEST_CASE("cisim run --frames writes every increment's centreline and membrane, and an XDMF sidecar for ParaView",
+          "[cli]") {
   TempDir dir;
   std::string scene;
   REQUIRE(run_command("example-scene", dir, &scene) == 0);
-  const std::string key = "target_depth_mm = 20.0";
-  REQUIRE(scene.find(key) != std::string::npos);
-  scene.replace(scene.find(key), key.size(), "target_depth_mm = 2.0");
+  // Tilted toward the roof, so that the membrane deflects within the frames.
+  for (const auto& [key, value] : std::vector<std::pair<std::string, std::string>>{
+           {"target_depth_mm = 20.0", "target_depth_mm = 5.0"},
+           {"angle_deg = 0.0", "angle_deg = 20.0"},
+           {"azimuth_deg = 0.0", "azimuth_deg = -90.0"}}) {
+    REQUIRE(scene.find(key) != std::string::npos);
+    scene.replace(scene.find(key), key.size(), value);
+  }
   const auto run = cisim::test::run_scene(dir, scene, "short.toml", "--frames");
   INFO(run.log);
   REQUIRE(run.exit_code == 0);
@@ -123,9 +129,41 @@ TEST_CASE("cisim run --frames writes every increment's centreline and an XDMF si
   CHECK_THAT(xmf, Catch::Contains("CollectionType=\"Temporal\""));
   CHECK_THAT(xmf, Catch::Contains("short.h5:/frames/centreline_mm"));
   CHECK_THAT(xmf, Catch::Contains("short.h5:/frames/wall/triangles"));
+  CHECK_THAT(xmf, Catch::Contains("short.h5:/frames/membrane/positions_mm"));
+  CHECK_THAT(xmf, Catch::Contains("short.h5:/frames/membrane/displacement_mm"));
   std::size_t grids = 0;
   for (std::size_t at = xmf.find("<Time Value="); at != std::string::npos; at = xmf.find("<Time Value=", at + 1)) ++grids;
-  CHECK(grids == depth.size());
+  CHECK(grids == 2 * depth.size());  // the implant's and the membrane's time series
+  // The membrane: every vertex in every frame, at rest while no contact presses it, and its largest
+  // displacement over the frames is the run's largest deflection; the last frame is the field the
+  // file keeps.
+  const auto field = h5.read("/membrane/displacement");  // vertices x 6, the last increment
+  const std::size_t vertices = field.size() / 6;
+  REQUIRE(h5.shape("/frames/membrane/displacement_mm") == std::vector<std::size_t>{depth.size() * vertices, 3});
+  REQUIRE(h5.shape("/frames/membrane/positions_mm") == std::vector<std::size_t>{depth.size() * vertices, 3});
+  const auto u = h5.read("/frames/membrane/displacement_mm");
+  const auto x = h5.read("/frames/membrane/positions_mm");
+  const auto forces = h5.read("/insertion/membrane_force");
+  REQUIRE(forces.front() == 0.0);
+  double largest_mm = 0.0, first_frame_mm = 0.0, rest_drift_mm = 0.0, last_frame_error_mm = 0.0;
+  for (std::size_t v = 0; v < vertices; ++v) {
+    for (std::size_t f = 0; f < depth.size(); ++f) {
+      const double* uv = u.data() + 3 * (f * vertices + v);
+      const double size_mm = std::sqrt(uv[0] * uv[0] + uv[1] * uv[1] + uv[2] * uv[2]);
+      largest_mm = std::max(largest_mm, size_mm);
+      if (f == 0) first_frame_mm = std::max(first_frame_mm, size_mm);
+      // positions - displacement: the same rest position in every frame
+      for (int d = 0; d < 3; ++d)
+        rest_drift_mm = std::max(rest_drift_mm, std::abs((x[3 * (f * vertices + v) + d] - uv[d]) - (x[3 * v + d] - u[3 * v + d])));
+    }
+    for (int d = 0; d < 3; ++d)
+      last_frame_error_mm = std::max(last_frame_error_mm, std::abs(u[3 * ((depth.size() - 1) * vertices + v) + d] - field[6 * v + d]));
+  }
+  CHECK(first_frame_mm == 0.0);  // nothing touches it yet
+  CHECK(rest_drift_mm < 1e-12);
+  CHECK(last_frame_error_mm == 0.0);
+  CHECK(largest_mm > 1e-3);
+  CHECK(1e3 * largest_mm == Approx(h5.read_double_attribute("/insertion", "max_membrane_deflection_um")).epsilon(1e-12));
 }
 
 TEST_CASE("Bad input exits non-zero with file, line and key, and writes nothing", "[cli]") {
