@@ -147,10 +147,11 @@ void write_membrane(h5::Writer& out, const ContactStaticResult& result) {
   put_rows(out, "/membrane/displacement", result.membrane_displacement, 6, "mm, rad",
            "membrane vertices' displacement at the last step: u_x u_y u_z (mm), theta_x theta_y theta_z (rad)");
   const MembraneCounters& c = result.membrane_counters;
-  out.write_attribute("/membrane", "idle_steps", static_cast<int>(c.idle_steps));
-  out.write_attribute("/membrane", "active_steps", static_cast<int>(c.active_steps));
-  out.write_attribute("/membrane", "column_solves", static_cast<int>(c.column_solves));
-  out.write_attribute("/membrane", "field_solves", static_cast<int>(c.field_solves));
+  out.write_attribute("/membrane", "idle_steps", static_cast<std::int64_t>(c.idle_steps));
+  out.write_attribute("/membrane", "active_steps", static_cast<std::int64_t>(c.active_steps));
+  out.write_attribute("/membrane", "column_solves", static_cast<std::int64_t>(c.column_solves));
+  out.write_attribute("/membrane", "column_hits", static_cast<std::int64_t>(c.column_hits));
+  out.write_attribute("/membrane", "field_solves", static_cast<std::int64_t>(c.field_solves));
 }
 
 /// /contact/final_*: one row per contact of the final state.

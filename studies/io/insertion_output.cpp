@@ -105,10 +105,11 @@ void write_summary(h5::Writer& out, const InsertionResult& r) {
     out.write_attribute("/insertion", "max_membrane_deflection_um", 1e3 * r.max_membrane_deflection_mm);
     out.write_attribute("/insertion", "max_membrane_stress_kPa", 1e3 * r.max_membrane_stress_MPa);
     const MembraneCounters& c = r.solve.membrane_counters;
-    out.write_attribute("/insertion", "membrane_idle_increments", static_cast<int>(c.idle_steps));
-    out.write_attribute("/insertion", "membrane_active_increments", static_cast<int>(c.active_steps));
-    out.write_attribute("/insertion", "membrane_column_solves", static_cast<int>(c.column_solves));
-    out.write_attribute("/insertion", "membrane_field_solves", static_cast<int>(c.field_solves));
+    out.write_attribute("/insertion", "membrane_idle_increments", static_cast<std::int64_t>(c.idle_steps));
+    out.write_attribute("/insertion", "membrane_active_increments", static_cast<std::int64_t>(c.active_steps));
+    out.write_attribute("/insertion", "membrane_column_solves", static_cast<std::int64_t>(c.column_solves));
+    out.write_attribute("/insertion", "membrane_column_hits", static_cast<std::int64_t>(c.column_hits));
+    out.write_attribute("/insertion", "membrane_field_solves", static_cast<std::int64_t>(c.field_solves));
   }
   put(out, "/insertion/axis", std::vector<double>{r.pose.axis.x(), r.pose.axis.y(), r.pose.axis.z()}, "1",
       "unit insertion axis, x y z");

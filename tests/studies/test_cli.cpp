@@ -163,6 +163,9 @@ TEST_CASE("cisim run --frames writes every increment's centreline and membrane, 
   CHECK(rest_drift_mm < 1e-12);
   CHECK(last_frame_error_mm == 0.0);
   CHECK(largest_mm > 1e-3);
+  // The compliance cache served blocks: more hits than the 3-per-vertex column solves it made.
+  CHECK(h5.read_int64_attribute("/insertion", "membrane_column_hits") >
+        h5.read_int64_attribute("/insertion", "membrane_column_solves"));
   CHECK(1e3 * largest_mm == Approx(h5.read_double_attribute("/insertion", "max_membrane_deflection_um")).epsilon(1e-12));
 }
 
