@@ -102,40 +102,37 @@ void write_frames_xdmf(const std::string& xmf_path, const std::string& h5_path, 
                    "    <DataItem Dimensions=\"{1} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{2}:/frames/wall/vertices_mm</DataItem>\n"
                    "   </Geometry>\n  </Grid>\n",
                    wall.triangles.size(), wall.vertices_mm.size(), h5);
+  // One uniform grid per increment: its time, topology, geometry and optional attribute.
+  auto frame_grid = [&](std::size_t i, const std::string& topology, const std::string& geometry,
+                        const std::string& attribute) {
+    return fmt::format("   <Grid Name=\"increment {}\" GridType=\"Uniform\">\n    <Time Value=\"{:.17g}\"/>\n{}"
+                       "    <Geometry GeometryType=\"XYZ\">\n{}    </Geometry>\n{}   </Grid>\n",
+                       i, r.increments[i].time_s, topology, geometry, attribute);
+  };
+  const std::size_t segments = nodes > 0 ? nodes - 1 : 0;
+  const std::string polyline = fmt::format(
+      "    <Topology TopologyType=\"Polyline\" NodesPerElement=\"2\" NumberOfElements=\"{0}\">\n"
+      "     <DataItem Dimensions=\"{0} 2\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">{1}:/frames/segments</DataItem>\n"
+      "    </Topology>\n",
+      segments, h5);
   x += "  <Grid Name=\"implant\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (std::size_t i = 0; i < frames; ++i) {
-    x += fmt::format("   <Grid Name=\"increment {0}\" GridType=\"Uniform\">\n"
-                     "    <Time Value=\"{1}\"/>\n"
-                     "    <Topology TopologyType=\"Polyline\" NodesPerElement=\"2\" NumberOfElements=\"{2}\">\n"
-                     "     <DataItem Dimensions=\"{2} 2\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">{5}:/frames/segments</DataItem>\n"
-                     "    </Topology>\n"
-                     "    <Geometry GeometryType=\"XYZ\">\n"
-                     "     <DataItem ItemType=\"HyperSlab\" Dimensions=\"{3} 3\">\n"
-                     "      <DataItem Dimensions=\"3 2\" Format=\"XML\">{4} 0 1 1 {3} 3</DataItem>\n"
-                     "      <DataItem Dimensions=\"{6} 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">{5}:/frames/centreline_mm</DataItem>\n"
-                     "     </DataItem>\n"
-                     "    </Geometry>\n   </Grid>\n",
-                     i, fmt::format("{:.17g}", r.increments[i].time_s), nodes > 0 ? nodes - 1 : 0, nodes, i * nodes, h5,
-                     frames * nodes);
-  }
+  for (std::size_t i = 0; i < frames; ++i)
+    x += frame_grid(i, polyline, hyperslab_rows(h5 + ":/frames/centreline_mm", i * nodes, nodes, frames * nodes), "");
   x += "  </Grid>\n";
   if (has_membrane_frames(r, membrane)) {
-    const std::size_t vertices = membrane->vertices_mm.size(), triangles = membrane->triangles.size();
+    const std::size_t vertices = membrane->vertices_mm.size();
+    const std::string triangles = fmt::format(
+        "    <Topology TopologyType=\"Triangle\" NumberOfElements=\"{0}\">\n"
+        "     <DataItem Dimensions=\"{0} 3\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">{1}:/frames/membrane/triangles</DataItem>\n"
+        "    </Topology>\n",
+        membrane->triangles.size(), h5);
     x += "  <Grid Name=\"membrane\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-    for (std::size_t i = 0; i < frames; ++i) {
-      x += fmt::format("   <Grid Name=\"increment {0}\" GridType=\"Uniform\">\n"
-                       "    <Time Value=\"{1}\"/>\n"
-                       "    <Topology TopologyType=\"Triangle\" NumberOfElements=\"{2}\">\n"
-                       "     <DataItem Dimensions=\"{2} 3\" NumberType=\"Int\" Precision=\"4\" Format=\"HDF\">{3}:/frames/membrane/triangles</DataItem>\n"
-                       "    </Topology>\n"
-                       "    <Geometry GeometryType=\"XYZ\">\n{4}"
-                       "    </Geometry>\n"
-                       "    <Attribute Name=\"displacement_mm\" AttributeType=\"Vector\" Center=\"Node\">\n{5}"
-                       "    </Attribute>\n   </Grid>\n",
-                       i, fmt::format("{:.17g}", r.increments[i].time_s), triangles, h5,
-                       hyperslab_rows(h5 + ":/frames/membrane/positions_mm", i * vertices, vertices, frames * vertices),
-                       hyperslab_rows(h5 + ":/frames/membrane/displacement_mm", i * vertices, vertices, frames * vertices));
-    }
+    for (std::size_t i = 0; i < frames; ++i)
+      x += frame_grid(
+          i, triangles, hyperslab_rows(h5 + ":/frames/membrane/positions_mm", i * vertices, vertices, frames * vertices),
+          "    <Attribute Name=\"displacement_mm\" AttributeType=\"Vector\" Center=\"Node\">\n" +
+              hyperslab_rows(h5 + ":/frames/membrane/displacement_mm", i * vertices, vertices, frames * vertices) +
+              "    </Attribute>\n");
     x += "  </Grid>\n";
   }
   x += " </Domain>\n</Xdmf>\n";
