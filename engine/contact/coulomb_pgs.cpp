@@ -872,7 +872,8 @@ PgsReport solve_contact_pgs(const ContactProblem& problem, const PgsOptions& opt
   report.converged = !report.non_finite && report.residual <= options.tolerance;
   bool u_exact = true;
   const bool newton = options.newton_max_iterations > 0 && rows <= options.newton_max_rows;
-  if (newton && !report.converged && !report.non_finite) {  // within the reserved capacity: no allocation
+  // Newton from the current forces (u exact), within the reserved capacity: no allocation.
+  auto run_newton = [&] {
     const std::size_t r = static_cast<std::size_t>(rows);
     workspace.newton_matrix.resize(r * r);
     workspace.newton_coupled_row.resize(r);
@@ -880,10 +881,11 @@ PgsReport solve_contact_pgs(const ContactProblem& problem, const PgsOptions& opt
                     &workspace.newton_trial_displacement, &workspace.newton_best_force, &workspace.newton_force,
                     &workspace.newton_displacement})
       v->resize(r);
-    report.newton_iterations = semismooth_newton(problem, options, scales, force, u, report.residual, workspace);
+    report.newton_iterations += semismooth_newton(problem, options, scales, force, u, report.residual, workspace);
     report.residual = residual();  // u is exact (made by displacement_into)
     report.converged = report.residual <= options.tolerance;
-  }
+  };
+  if (newton && !report.converged && !report.non_finite) run_newton();
   report.final_relaxation = options.relaxation;
   double best_residual = report.residual;
   int since_best = 0;
@@ -933,6 +935,9 @@ PgsReport solve_contact_pgs(const ContactProblem& problem, const PgsOptions& opt
     report.residual = residual();
     report.non_finite = report.non_finite || std::isnan(report.residual);
   }
+  // Larger problems get Newton only when the sweeps have failed: from their forces, late.
+  const bool late_newton = options.newton_max_iterations > 0 && !newton && rows <= options.newton_late_max_rows;
+  if (late_newton && !report.converged && !report.non_finite) run_newton();
   report.hit_iteration_cap = !report.converged && !report.non_finite && report.iterations >= options.max_iterations;
   classify_all(problem, force, status, report);
   return report;

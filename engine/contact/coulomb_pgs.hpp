@@ -78,7 +78,9 @@
 /// |phi|^2 falls by the Armijo factor. Redundant contacts (several points on one element, the
 /// planes of a crease) make that Jacobian singular: its diagonal gets a Levenberg-Marquardt shift
 /// proportional to the current residual, which vanishes as Newton converges, and which grows
-/// 100-fold when the line search fails (newton_shift_retries times) before Newton gives up. Its best iterate, put on the cone, replaces the warm start
+/// 100-fold when the line search fails (newton_shift_retries times) before Newton gives up.
+/// Problems of more than newton_max_rows rows (and at most newton_late_max_rows) get Newton only
+/// after the sweeps, from their forces, when the sweeps did not meet the tolerance. Its best iterate, put on the cone, replaces the warm start
 /// if it lowers the residual; the sweeps then only run if it has not met the tolerance, so
 /// Newton's failures cost time, never correctness.
 ///
@@ -132,7 +134,10 @@ struct PgsOptions {
   int polish_max_rows = 240;  ///< skip the polish when the active set has more rows than this
   /// Semismooth Newton iterations tried before any sweep (see "Newton" above); 0: none.
   int newton_max_iterations = 40;
-  int newton_max_rows = 240;  ///< Newton only for problems of at most this many rows (dense LU)
+  int newton_max_rows = 240;  ///< Newton first for problems of at most this many rows (dense LU)
+  /// Larger problems, up to this many rows, get Newton after the sweeps when those did not
+  /// converge: its O(rows^3) LU is then paid only where the sweeps failed.
+  int newton_late_max_rows = 600;
   /// Levenberg-Marquardt shift of the Newton Jacobian's diagonal per unit of the current
   /// residual, capped at newton_max_shift (the Jacobian's rows are rho W or the identity: of order one).
   double newton_shift_per_residual = 0.1;
