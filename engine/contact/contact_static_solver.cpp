@@ -21,6 +21,12 @@
 namespace cisim {
 namespace {
 
+/// Creep: this many accepted load steps in a row, each below the nominal increment divided by
+/// kCreepCut, end a solve as failed. Every other attempt converging at a tiny increment and the
+/// next failing would otherwise run for hours.
+constexpr int kCreepSteps = 16;
+constexpr int kCreepCut = 64;
+
 /// Preallocated contact data of one run; sized once for every collision point in contact.
 struct ContactWorkspace {
   CollisionPoints points;
@@ -34,7 +40,6 @@ struct ContactWorkspace {
   std::unique_ptr<MembraneState> membrane_state;  ///< this run's compliance cache and field
   ProximityCache membrane_cache;
   std::vector<double> membrane_gap_shift;      ///< per contact: gap closed by the membrane's deflection
-  double base_move_mm = 0.0;                   ///< how far the clamp moves in the current load step
   ContactMemory memory;                        ///< planes met, and the warm start
   ContactMemory saved_memory;                  ///< at the last accepted step
   std::vector<int> rows;                       ///< selected block rows (free node - 1)
@@ -368,8 +373,10 @@ void add_contact_stiffness(const ContactWorkspace& cw, double eps_N_mm, bool nor
   }
 }
 
-/// Solves the contact problem of the current linearisation and applies the Newton update.
-bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, NewtonOutcome& out) {
+/// Solves the contact problem of the current linearisation and applies the Newton update, moving
+/// no node farther than `update_limit_mm`.
+bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, double update_limit_mm,
+                           NewtonOutcome& out) {
   constexpr double max_rotation_step_rad = 1.0;
   evaluate_elements(ctx.model, ws, true);                                     // exact tangent
   assemble_tangent(ws);
@@ -383,9 +390,9 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   // lost definiteness that the walls supply: their stiffness is added and both made again.
   // Normal and tangential stiffness grow separately: the tangential rows are the usual soft ones
   // (a pushed implant buckles sideways), and stiffening the normal with them slows Newton.
-  bool any_pressed = false;  // in the warm start (the last solve's forces, or the remembered ones)
-  for (int i = 0; i < m; ++i) any_pressed = any_pressed || cw.force[static_cast<std::size_t>(i) * k] > 0.0;
-  bool pressed_only = any_pressed;
+  bool pressed_only = false;  // any contact pressed in the warm start (the last solve's or remembered forces)
+  for (int i = 0; i < m; ++i) pressed_only = pressed_only || cw.force[static_cast<std::size_t>(i) * k] > 0.0;
+  bool stabilised = false;
   for (double added_normal = 0.0, added_tangent = 0.0;;) {
     for (std::size_t i = 0; i < ws.residual.size(); ++i) cw.free_increment[i] = -ws.residual[i];
     kernels::solve_in_place(ws.factor, cw.free_increment.data());             // free update
@@ -399,7 +406,8 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
         if (!(cw.delassus[static_cast<std::size_t>(i * k + r) * (m * k) + i * k + r] > 0.0))
           (r == 0 ? soft_normal : soft_tangent) = i;
     if (soft_normal < 0 && soft_tangent < 0) break;
-    if (added_normal == 0.0 && added_tangent == 0.0 && pressed_only == any_pressed) ++out.stabilised_iterations;
+    if (!stabilised) ++out.stabilised_iterations;
+    stabilised = true;
     const double first = ctx.force_scale_N / ctx.model.length_mm;
     for (const bool normal : {true, false}) {
       const int soft = normal ? soft_normal : soft_tangent;
@@ -484,10 +492,9 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   const double turn = largest_rotation(ws.increment);
   double scale = turn > max_rotation_step_rad ? max_rotation_step_rad / turn : 1.0;
   const double move_mm = scale * largest_translation(ws.increment);
-  const double limit_mm = ctx.step_limit_mm + cw.base_move_mm;
-  if (ctx.spec.mode != "single_linearisation" && move_mm > limit_mm) {
-    scale *= limit_mm / move_mm;
-    spdlog::debug("update shortened to {:.3e} mm (it would move a node {:.3e} mm)", limit_mm, move_mm);
+  if (ctx.spec.mode != "single_linearisation" && move_mm > update_limit_mm) {
+    scale *= update_limit_mm / move_mm;
+    spdlog::debug("update shortened to {:.3e} mm (it would move a node {:.3e} mm)", update_limit_mm, move_mm);
   }
   apply_increment(ws, ws.increment, scale);                                   // dq_f + K^-1 H^T lambda
   return true;
@@ -495,6 +502,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
 
 /// Newton coupled with contact at one load factor, from the current configuration.
 NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, double load_factor,
+                                  double update_limit_mm,
                                   std::vector<double>& history) {
   NewtonOutcome out;
   const bool single = ctx.spec.mode == "single_linearisation";
@@ -533,7 +541,7 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
       return out;
     }
     out.contact_converged = true;  // judged on this iteration's solve
-    if (!contact_newton_update(ctx, ws, cw, out)) {
+    if (!contact_newton_update(ctx, ws, cw, update_limit_mm, out)) {
       out.reason += fmt::format(" at iteration {}", it);
       return out;
     }
@@ -685,8 +693,9 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     const long long membrane_made0 = cw.membrane_cache.queries_made, membrane_skipped0 = cw.membrane_cache.queries_skipped;
     // Predictor: the clamp moves to its new place, and the whole implant moves with it.
     translate_all_nodes(ws, (target - load_factor) * load.base_displacement_mm);
-    cw.base_move_mm = (target - load_factor) * load.base_displacement_mm.norm();
-    const NewtonOutcome o = newton_with_contact(ctx, ws, cw, target, result.residual_history);
+    // Updates move no node farther than the margin beyond the clamp's move (contact_newton_update).
+    const double update_limit_mm = ctx.step_limit_mm + (target - load_factor) * load.base_displacement_mm.norm();
+    const NewtonOutcome o = newton_with_contact(ctx, ws, cw, target, update_limit_mm, result.residual_history);
     if (!o.converged) {
       last_failure = o.reason;
       ws.restore();
@@ -732,7 +741,8 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     if (creeping >= kCreepSteps && load_factor < 1.0) {
       result.failure_reason = fmt::format(
           "creep at load factor {:.6g}: the last {} load steps each advanced it less than 1/{} of the nominal "
-          "increment {:.3g}; the last attempt that was cut failed with: {}", load_factor, creeping, kCreepCut, nominal_increment,
+          "increment {:.3g}, so the solver cannot follow the load; the last attempt that was cut failed with: {}",
+          load_factor, creeping, kCreepCut, nominal_increment,
           last_failure);
       break;
     }

@@ -29,13 +29,6 @@
 
 namespace cisim {
 
-/// Creep: kCreepSteps accepted load steps in a row, each below the nominal increment divided by
-/// kCreepCut, end a solve as failed. Every other attempt converging at a tiny increment and the
-/// next failing would otherwise run for hours. (An insertion applies the same numbers first, to
-/// tell a stopped tip from a solver that cannot follow.)
-inline constexpr int kCreepSteps = 16;
-inline constexpr int kCreepCut = 64;
-
 /// One accepted load step, with the diagnostics that show Signorini, Coulomb and balance held.
 struct ContactStepRecord {
   double load_factor = 0.0;
@@ -115,7 +108,9 @@ using StepObserver = std::function<bool(const AcceptedStep&)>;
 
 /// Solves the scene's load steps against `wall` and, when given, the basilar membrane: its
 /// triangles are a second contact surface whose compliance adds to the Delassus operator and
-/// whose deflection enters the gaps (engine/membrane).
+/// whose deflection enters the gaps (engine/membrane). A step that cannot converge is halved up to
+/// max_step_cuts times; a solve whose accepted steps all stay below 1/64 of the nominal increment
+/// for 16 steps in a row ends as failed too ("creep"), with the last failure's reason.
 ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec& load, const SolverSpec& solver,
                                          const ContactSpec& contact, const SurfaceIndex& wall,
                                          const StepObserver& observer = {},

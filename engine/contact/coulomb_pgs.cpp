@@ -473,8 +473,8 @@ bool solve_dense_without_unit_rows(double* a, double* b, int n, int* coupled) {
   // before it is read.
   for (int e = 0; e < k; ++e)
     for (int q = 0; q < k; ++q) a[static_cast<long>(e) * k + q] = a[static_cast<long>(coupled[e]) * n + coupled[q]];
-  // The reduced right-hand side, gathered to the front of a scratch row of b's own values.
-  double* rhs = a + static_cast<long>(k) * k;  // after the compacted block: k values fit (n^2 - k^2 >= k)
+  // The reduced right-hand side, in a's unused tail (k < n, so k^2 + k <= n^2).
+  double* rhs = a + static_cast<long>(k) * k;
   for (int e = 0; e < k; ++e) rhs[e] = b[coupled[e]];
   if (!solve_dense_in_place(a, rhs, k)) return false;
   for (int e = 0; e < k; ++e) b[coupled[e]] = rhs[e];
@@ -707,8 +707,10 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
     bool accepted = false;
     double trial_merit = 0.0;
     for (int attempt = 0; attempt <= options.newton_shift_retries && !accepted; ++attempt) {
-      if (attempt > 0) shift = std::max(100.0 * shift, 1e-6);
-      natural_map(p, scales, l, lu, F);
+      if (attempt > 0) {
+        shift = std::max(100.0 * shift, 1e-6);
+        natural_map(p, scales, l, lu, F);  // the failed line search left a trial's phi in F
+      }
       natural_map_jacobian(p, scales, l, lu, J);
       double largest = 0.0;
       for (int r = 0; r < rows; ++r) largest = std::max(largest, std::abs(J[static_cast<long>(r) * rows + r]));

@@ -66,8 +66,6 @@ double tip_turn_deg(const AcceptedStep& s, double length_mm) {
   return std::acos(std::clamp(tip_dir.dot(back_dir), -1.0, 1.0)) / kDeg;
 }
 
-/// Creep (kCreepSteps increments in a row, each below the push step / kCreepCut, from
-/// contact_static_solver.hpp) decides the run here, before the solver itself would give up.
 
 /// The longest last stretch of tool advance X (mm) over which the tip moved less than
 /// `fraction` X; 0 if there is none of at least 1 um (shorter ones are too short to judge: the
@@ -143,7 +141,6 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
   const Eigen::Vector3d tip_start = cochlea.entry_point_mm - spec.start_gap_mm * result.pose.axis;
   double last_angle_rad = polar_angle_rad(cochlea, tip_start);
   double swept_rad = 0.0;
-  int creeping = 0;  // consecutive increments cut below step_mm / kCreepCut
   bool decided = false;
   auto decide = [&](InsertionStatus status, std::string reason, double depth) {
     result.status = status;
@@ -240,21 +237,6 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
         decide(InsertionStatus::blocked,
                fmt::format("the tip moved {:.4f} mm while the tool advanced {:.3f} mm (stall below {:.0f} %)", tip,
                            tool, 100.0 * spec.stall_fraction), d);
-    }
-    // Creep: the solver cuts every increment far below the push step and the tool hardly
-    // advances. Left alone this runs for minutes; the outcome is decided from what the tip did.
-    const double advance = result.increments.size() > 1 ? d - result.increments[result.increments.size() - 2].depth_mm : d;
-    creeping = advance < spec.step_mm / kCreepCut ? creeping + 1 : 0;
-    if (!decided && creeping >= kCreepSteps) {
-      const double stalled_mm = trailing_stall_mm(result.increments, spec.stall_fraction);
-      const std::string crept = fmt::format("the last {} increments each advanced the tool less than {:.4f} mm "
-                                            "(1/{} of the push step)", creeping, spec.step_mm / kCreepCut, kCreepCut);
-      if (stalled_mm > 0.0)
-        decide(InsertionStatus::blocked,
-               fmt::format("{}, and the tip moved less than {:.0f} % of the tool's last {:.4f} mm of advance", crept,
-                           100.0 * spec.stall_fraction, stalled_mm), d);
-      else
-        decide(InsertionStatus::failed, crept + ", while the tip still moved: the solver cannot follow the push", d);
     }
     if (!decided && rec.load_factor >= 1.0) {
       // With no anatomy outside the entry, a steep tool can slide the tip off the rim instead of

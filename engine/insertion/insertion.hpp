@@ -30,9 +30,8 @@
 ///  - complete: the tool has advanced target_depth_mm with the tip inside the cochlea (in front
 ///    of the entry plane and on the lumen side of the nearest wall; else blocked: a steep tool
 ///    can slide the tip off the open entrance and on outside the bone);
-///  - creep: 16 increments in a row each advanced the tool less than step_mm / 64 (the solver
-///    cut every one): blocked if the tip has stopped (as below), else failed;
-///  - failed: no equilibrium could be found (the solver's reason is kept) -- except right after
+///  - failed: no equilibrium could be found, or the solver crept (16 increments in a row each
+///    below step_mm / 64, contact_static_solver.hpp); the solver's reason is kept -- except right after
 ///    the tip stopped (over some last stretch of tool advance, 1 um or more, it moved less than
 ///    stall_fraction of it): that is blocked, with the solver's reason in its own.
 ///
