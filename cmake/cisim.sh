@@ -78,7 +78,7 @@ case "$what" in
     runs="${1:-20000}"
     work="$(mktemp -d)"
     trap 'rm -rf "$work"' EXIT
-    for target in scene_toml:scene study_toml:study mesh_load:mesh; do
+    for target in scene_toml:scene study_toml:study mesh_load:mesh journal:journal; do
       name="${target%%:*}" kind="${target##*:}"
       mkdir -p "$work/$kind"
       cp tests/fuzz/corpus/"$kind"/* "$work/$kind/"  # libFuzzer adds what it finds to the first folder
@@ -89,7 +89,7 @@ case "$what" in
       [[ "$kind" == mesh ]] && n=$((runs / 50)) extra=(-fork=1 -ignore_ooms=1)
       echo "cisim: fuzz_$name, $n runs" >&2
       LSAN_OPTIONS="suppressions=$here/tests/fuzz/lsan.supp" \
-        "build/fuzz/tests/fuzz/fuzz_$name" "$work/$kind" "tests/fuzz/regressions/$kind" \
+        "build/fuzz/tests/fuzz/fuzz_$name" "$work/$kind" $(ls -d "tests/fuzz/regressions/$kind" 2>/dev/null) \
         -seed=1 -runs="$n" -max_len=8192 -timeout=20 -rss_limit_mb=3000 -artifact_prefix="$work/" \
         -print_final_stats=1 "${extra[@]}" 2>&1 | grep -E "^(stat::number_of_executed_units|==|SUMMARY|INFO: fuzzed for)|ERROR" || true
       if ls "$work"/crash-* "$work"/leak-* "$work"/timeout-* "$work"/oom-* >/dev/null 2>&1; then

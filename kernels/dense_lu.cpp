@@ -55,13 +55,27 @@ bool solve_dense_in_place_reference(double* a, double* b, int n) { return elimin
 
 namespace {
 
+/// Is row r a unit row but for its diagonal (every other entry exactly zero)? Checked in chunks
+/// that vectorise, leaving at the first chunk with a non-zero: a coupled row ends in its first
+/// chunk, and a unit row is read once at the vector unit's width, not entry by entry.
+[[gnu::always_inline]] inline bool is_unit_row(const double* row, int r, int n) {
+  constexpr int kChunk = 32;
+  for (int begin = 0; begin < n; begin += kChunk) {
+    const int end = begin + kChunk < n ? begin + kChunk : n;
+    int nonzero = 0;
+    for (int j = begin; j < end; ++j) nonzero += row[j] != 0.0;
+    if (r >= begin && r < end) nonzero -= row[r] != 0.0;
+    if (nonzero > 0) return false;
+  }
+  return true;
+}
+
 /// solve_dense_without_unit_rows' work, inlined into each clone like eliminate_and_solve.
 [[gnu::always_inline]] inline bool solve_without_unit_rows(double* a, double* b, int n, int* coupled) {
   int k = 0;
   for (int r = 0; r < n; ++r) {
+    const bool unit = is_unit_row(a + static_cast<long>(r) * n, r, n);
     const double* row = a + static_cast<long>(r) * n;
-    bool unit = true;
-    for (int j = 0; j < n && unit; ++j) unit = j == r || row[j] == 0.0;
     if (unit) {
       if (!(std::abs(row[r]) > 0.0)) return false;
       b[r] /= row[r];
@@ -71,15 +85,14 @@ namespace {
   }
   if (k == n) return eliminate_and_solve(a, b, n);
   // The decoupled unknowns move to the right-hand side: b_e -= a_er x_r (a unit row's x is known).
+  // Column by column in ascending order, over the runs of decoupled columns between coupled ones.
   for (int e = 0; e < k; ++e) {
     const double* row = a + static_cast<long>(coupled[e]) * n;
     double v = b[coupled[e]];
-    for (int j = 0, q = 0; j < n; ++j) {
-      if (q < k && coupled[q] == j) {
-        ++q;
-        continue;
-      }
-      v -= row[j] * b[j];
+    for (int q = 0, begin = 0; q <= k; ++q) {
+      const int end = q < k ? coupled[q] : n;
+      for (int j = begin; j < end; ++j) v -= row[j] * b[j];
+      begin = end + 1;
     }
     b[coupled[e]] = v;
   }

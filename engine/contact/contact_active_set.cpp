@@ -61,6 +61,7 @@ contact::PgsReport solve_iterate_contacts(ContactWorkspace& cw, int k, const con
   const int m = static_cast<int>(cw.contacts.size());
   const int rows = m * k;
   auto solve_whole = [&] {
+    delassus_all_columns(cw, k);
     const contact::ContactProblem problem{
         m, k, std::span<const double>(cw.delassus.data(), static_cast<std::size_t>(rows) * rows),
         std::span<const double>(cw.free_displacement.data(), static_cast<std::size_t>(rows)),
@@ -92,6 +93,7 @@ contact::PgsReport solve_iterate_contacts(ContactWorkspace& cw, int k, const con
   contact::PgsReport report;
   int sweeps = 0, newton = 0;
   for (rounds = 1; rounds <= kMaxRounds; ++rounds) {
+    delassus_columns(cw, k, cw.active_set);  // the set's columns: its problem, and the others' gaps
     report = solve_subset(cw, k, options);
     if (!report.refused.empty()) return report;
     sweeps += report.iterations;

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <stdexcept>
 
 namespace cisim::contact_step {
@@ -45,52 +46,121 @@ void select_rows(ContactWorkspace& cw) {
   for (int a = 0; a < static_cast<int>(cw.rows.size()); ++a) cw.node_to_selected[cw.rows[a] + 1] = a;
 }
 
-/// W = H K^-1 H^T in the contacts' frames (k rows per contact) from selected blocks of K^-1.
-void assemble_delassus(ContactWorkspace& cw, const kernels::BlockTridiagonalFactor& factor, int rows_per_contact) {
-  const int k = static_cast<int>(cw.rows.size());
-  kernels::translational_inverse_blocks(factor, cw.rows, cw.inverse_ws, cw.inverse_blocks.data());
-  const int m = static_cast<int>(cw.contacts.size());
-  const int rows = m * rows_per_contact;
-  auto g_block = [&](int a, int b) {
-    return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(cw.inverse_blocks.data() +
-                                                                          9 * (static_cast<std::size_t>(a) * k + b));
-  };
-  // The centreline compliance between two contacts depends only on their points (element and
-  // xi): the planes of one collision point (up to four in a crease) share it, so it is computed
-  // once a pair of points, with the same operations as for each pair of contacts.
-  auto same_point = [](const Contact& x, const Contact& y) { return x.element == y.element && x.xi == y.xi; };
-  std::vector<Eigen::Matrix3d>& g_row = cw.point_compliance;
-  for (int i = 0; i < m; ++i) {
-    const Contact& ci = cw.contacts[i];
-    const Eigen::Matrix3d fi = frame_rows(ci);
-    if (i == 0 || !same_point(ci, cw.contacts[i - 1])) {
-      for (int j = 0; j < m; ++j) {
-        const Contact& cj = cw.contacts[j];
-        if (j > 0 && same_point(cj, cw.contacts[j - 1])) {
-          g_row[j] = g_row[j - 1];
-          continue;
-        }
-        Eigen::Matrix3d g = Eigen::Matrix3d::Zero();
-        for (int p : {ci.element, ci.element + 1}) {
-          const int a = p > 0 ? cw.node_to_selected[p] : -1;
-          if (a < 0) continue;
-          for (int q : {cj.element, cj.element + 1}) {
-            const int b = q > 0 ? cw.node_to_selected[q] : -1;
-            if (b < 0) continue;
-            g += node_weight(ci, p) * node_weight(cj, q) * g_block(a, b);
-          }
-        }
-        g_row[j] = g;
-      }
-    }
-    for (int j = 0; j < m; ++j) {
-      const Contact& cj = cw.contacts[j];
-      const Eigen::Matrix3d w = fi * g_row[j] * frame_rows(cj).transpose();
-      for (int r = 0; r < rows_per_contact; ++r)
-        for (int s = 0; s < rows_per_contact; ++s)
-          cw.delassus[static_cast<std::size_t>(i * rows_per_contact + r) * rows + j * rows_per_contact + s] = w(r, s);
+namespace {
+
+/// Two contacts at the same collision point (element and xi): the planes of one point (up to four
+/// in a crease) share their centreline compliances.
+bool same_point(const Contact& x, const Contact& y) { return x.element == y.element && x.xi == y.xi; }
+
+/// The centreline compliance H_i K^-1 H_j^T (3 x 3, mm/N) between two contacts' points, from the
+/// selected translational blocks of K^-1.
+Eigen::Matrix3d point_pair_compliance(const ContactWorkspace& cw, const Contact& ci, const Contact& cj) {
+  const std::size_t k = cw.rows.size();
+  Eigen::Matrix3d g = Eigen::Matrix3d::Zero();
+  for (int p : {ci.element, ci.element + 1}) {
+    const int a = p > 0 ? cw.node_to_selected[p] : -1;
+    if (a < 0) continue;
+    for (int q : {cj.element, cj.element + 1}) {
+      const int b = q > 0 ? cw.node_to_selected[q] : -1;
+      if (b < 0) continue;
+      const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> block(
+          cw.inverse_blocks.data() + 9 * (static_cast<std::size_t>(a) * k + b));
+      g += node_weight(ci, p) * node_weight(cj, q) * block;
     }
   }
+  return g;
+}
+
+/// Stores a K x K block w at contact block (i, j) of W (m K x m K, row-major), as scalars.
+template <int K>
+void store_block(const Eigen::Matrix3d& w, int i, int j, int m, double* delassus) {
+  const std::size_t stride = static_cast<std::size_t>(m) * K;
+  double* out = delassus + static_cast<std::size_t>(i) * K * stride + static_cast<std::size_t>(j) * K;
+  for (int r = 0; r < K; ++r)
+    for (int s = 0; s < K; ++s) out[r * stride + s] = w(r, s);
+}
+
+/// Adds a K x K block w at contact block (i, j) of W.
+template <int K>
+void add_block(const Eigen::Matrix3d& w, int i, int j, int m, double* delassus) {
+  const std::size_t stride = static_cast<std::size_t>(m) * K;
+  double* out = delassus + static_cast<std::size_t>(i) * K * stride + static_cast<std::size_t>(j) * K;
+  for (int r = 0; r < K; ++r)
+    for (int s = 0; s < K; ++s) out[r * stride + s] += w(r, s);
+}
+
+/// Contact j's block column of W: F_i G_ij F_j^T for every contact i, plus the membrane's
+/// F_i Gm_ij F_j^T where both are on the membrane. Each entry gets the same operations whichever
+/// columns a solve asks for, so that W read in parts has the bits of W made whole.
+template <int K>
+void fill_column(ContactWorkspace& cw, int j) {
+  const int m = static_cast<int>(cw.contacts.size());
+  const Contact& cj = cw.contacts[j];
+  Eigen::Matrix3d g;
+  for (int i = 0; i < m; ++i) {
+    const Contact& ci = cw.contacts[i];
+    if (i == 0 || !same_point(ci, cw.contacts[i - 1])) g = point_pair_compliance(cw, ci, cj);
+    store_block<K>(cw.frames[i] * g * cw.frames[j].transpose(), i, j, m, cw.delassus.data());
+  }
+  if (!cw.membrane || cj.surface != ContactSurface::membrane) return;
+  for (int i = 0; i < m; ++i) {
+    const Contact& ci = cw.contacts[i];
+    if (ci.surface != ContactSurface::membrane) continue;
+    add_block<K>(cw.frames[i] * membrane_point_compliance(*cw.membrane_state, ci, cj) * cw.frames[j].transpose(), i, j, m,
+                 cw.delassus.data());
+  }
+}
+
+/// Contact i's diagonal block of W only (the tangent's definiteness check reads no more).
+template <int K>
+void fill_diagonal_block(ContactWorkspace& cw, int i) {
+  const int m = static_cast<int>(cw.contacts.size());
+  const Contact& ci = cw.contacts[i];
+  store_block<K>(cw.frames[i] * point_pair_compliance(cw, ci, ci) * cw.frames[i].transpose(), i, i, m, cw.delassus.data());
+  if (cw.membrane && ci.surface == ContactSurface::membrane)
+    add_block<K>(cw.frames[i] * membrane_point_compliance(*cw.membrane_state, ci, ci) * cw.frames[i].transpose(), i, i, m,
+                 cw.delassus.data());
+}
+
+}  // namespace
+
+/// The factor's part of W: K^-1's blocks between the contacts' nodes and the contacts' frames.
+/// No column of W is made yet (delassus_columns makes those a solve reads).
+void prepare_delassus(ContactWorkspace& cw, const kernels::BlockTridiagonalFactor& factor) {
+  kernels::translational_inverse_blocks(factor, cw.rows, cw.inverse_ws, cw.inverse_blocks.data());
+  const int m = static_cast<int>(cw.contacts.size());
+  for (int j = 0; j < m; ++j) cw.frames[j] = frame_rows(cw.contacts[j]);
+  std::fill(cw.delassus_column_ready.begin(), cw.delassus_column_ready.begin() + m, 0);
+}
+
+/// W's diagonal blocks (after prepare_delassus).
+void delassus_diagonal(ContactWorkspace& cw, int rows_per_contact) {
+  for (int i = 0; i < static_cast<int>(cw.contacts.size()); ++i) {
+    if (cw.delassus_column_ready[i]) continue;
+    if (rows_per_contact == 3) fill_diagonal_block<3>(cw, i);
+    else fill_diagonal_block<1>(cw, i);
+  }
+}
+
+/// W's block columns of the contacts listed that are not made yet (after prepare_delassus).
+void delassus_columns(ContactWorkspace& cw, int rows_per_contact, std::span<const int> contacts) {
+  for (int j : contacts) {
+    if (cw.delassus_column_ready[j]) continue;
+    if (rows_per_contact == 3) fill_column<3>(cw, j);
+    else fill_column<1>(cw, j);
+    cw.delassus_column_ready[j] = 1;
+  }
+}
+
+/// Every block column of W not made yet.
+void delassus_all_columns(ContactWorkspace& cw, int rows_per_contact) {
+  for (int j = 0; j < static_cast<int>(cw.contacts.size()); ++j) delassus_columns(cw, rows_per_contact, {&j, 1});
+}
+
+/// W = H K^-1 H^T (with the membrane's compliance), whole, in the contacts' frames.
+void assemble_delassus(ContactWorkspace& cw, const kernels::BlockTridiagonalFactor& factor, int rows_per_contact) {
+  prepare_delassus(cw, factor);
+  delassus_all_columns(cw, rows_per_contact);
 }
 
 /// The membrane's compliance between two membrane contacts' surface points, G_ji = d u_j / d f_i
@@ -103,26 +173,6 @@ Eigen::Matrix3d membrane_point_compliance(MembraneState& state, const Contact& c
       if (w != 0.0) g += w * state.compliance(cj.vertices[b], ci.vertices[a]);
     }
   return g;
-}
-
-/// Adds the membrane's part of W: the implant's force lambda_i at membrane contact i pushes the
-/// membrane with -lambda_i, which opens contact j by F_j G_ji F_i^T lambda_i.
-void add_membrane_delassus(ContactWorkspace& cw, int rows_per_contact) {
-  const int m = static_cast<int>(cw.contacts.size());
-  const int rows = m * rows_per_contact;
-  for (int j = 0; j < m; ++j) {
-    const Contact& cj = cw.contacts[j];
-    if (cj.surface != ContactSurface::membrane) continue;
-    const Eigen::Matrix3d fj = frame_rows(cj);
-    for (int i = 0; i < m; ++i) {
-      const Contact& ci = cw.contacts[i];
-      if (ci.surface != ContactSurface::membrane) continue;
-      const Eigen::Matrix3d w = fj * membrane_point_compliance(*cw.membrane_state, cj, ci) * frame_rows(ci).transpose();
-      for (int r = 0; r < rows_per_contact; ++r)
-        for (int q = 0; q < rows_per_contact; ++q)
-          cw.delassus[static_cast<std::size_t>(j * rows_per_contact + r) * rows + i * rows_per_contact + q] += w(r, q);
-    }
-  }
 }
 
 /// The membrane's displacement at a membrane contact's surface point, from a field (kShellDofs

@@ -214,7 +214,6 @@ bool exact_step_for_states(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   for (std::size_t i = 0; i < ws.residual.size(); ++i) cw.exact_free_increment[i] = -ws.residual[i];
   kernels::solve_in_place(cw.exact_factor, cw.exact_free_increment.data());
   assemble_delassus(cw, cw.exact_factor, k);                                  // W and b of K
-  if (cw.membrane) add_membrane_delassus(cw, k);
   fill_free_displacement(ctx, cw, cw.exact_free_increment, k);
   const contact::ContactProblem exact = problem();
   contact::PgsWorkspace& pws = cw.pgs;  // within the capacity reserved for m contacts
@@ -295,8 +294,8 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
     kernels::solve_in_place(ws.factor, cw.free_increment.data());             // free update
     if (m == 0) break;
     select_rows(cw);
-    assemble_delassus(cw, ws.factor, k);                                      // W = H K^-1 H^T
-    if (cw.membrane) add_membrane_delassus(cw, k);                            // + the membrane's compliance
+    prepare_delassus(cw, ws.factor);                                          // W = H K^-1 H^T, by columns
+    delassus_diagonal(cw, k);                                                 // its diagonal, membrane's included
     int soft_normal = -1, soft_tangent = -1;
     for (int i = 0; i < m; ++i)
       for (int r = 0; r < k; ++r)

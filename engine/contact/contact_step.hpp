@@ -20,6 +20,7 @@
 #include "kernels/block_tridiagonal_inverse.hpp"
 
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,12 @@ struct ContactWorkspace {
   /// One row of W's centreline compliances, H_i K^-1 H_j^T (3 x 3, mm/N) for every contact j: the
   /// planes of one collision point share them.
   std::vector<Eigen::Matrix3d> point_compliance;
+  /// Each contact's frame rows (n, t1, t2), gathered once an assembly.
+  std::vector<Eigen::Matrix3d> frames;
+  /// Per contact: is its block column of W made for the current factor? W is made column by
+  /// column as the solve reads it: most contacts within the search margin stay open, and their
+  /// columns are never read (contact_delassus.cpp).
+  std::vector<char> delassus_column_ready;
   std::vector<contact::ContactStatus> status;
   /// The contacts that can press this iterate (solve_iterate_contacts) and their sub-problem.
   std::vector<int> active_set;
@@ -111,6 +118,8 @@ struct ContactWorkspace {
     sub_status.resize(m);
     stabilised_force.resize(3 * m);
     point_compliance.resize(m);
+    frames.resize(m);
+    delassus_column_ready.resize(m);
     if (membrane) membrane_gap_shift.resize(m);
     pgs.reserve(m, 3);
   }
@@ -169,12 +178,18 @@ double node_weight(const Contact& c, int node);
 Eigen::Matrix3d frame_rows(const Contact& c);
 /// Gathers each contact's rows of H for the Delassus assembly.
 void select_rows(ContactWorkspace& cw);
-/// W = H K^-1 H^T from the tangent's block factor.
+/// Starts W = H K^-1 H^T for the tangent's block factor: K^-1's blocks and the frames, no column.
+void prepare_delassus(ContactWorkspace& cw, const kernels::BlockTridiagonalFactor& factor);
+/// W's diagonal blocks, with the membrane's compliance (after prepare_delassus).
+void delassus_diagonal(ContactWorkspace& cw, int rows_per_contact);
+/// W's block columns of the contacts listed, with the membrane's compliance, where not made yet.
+void delassus_columns(ContactWorkspace& cw, int rows_per_contact, std::span<const int> contacts);
+/// Every block column of W not made yet.
+void delassus_all_columns(ContactWorkspace& cw, int rows_per_contact);
+/// W = H K^-1 H^T whole (prepare_delassus, then every column).
 void assemble_delassus(ContactWorkspace& cw, const kernels::BlockTridiagonalFactor& factor, int rows_per_contact);
 /// The membrane's compliance between two membrane contacts' points.
 Eigen::Matrix3d membrane_point_compliance(MembraneState& state, const Contact& cj, const Contact& ci);
-/// Adds the membrane's compliance to W (membrane contacts only).
-void add_membrane_delassus(ContactWorkspace& cw, int rows_per_contact);
 /// A membrane field's displacement at a contact's point.
 Eigen::Vector3d membrane_point_displacement(const Contact& c, const std::vector<double>& field);
 /// A nodal update's motion of a contact's centreline point.

@@ -7,12 +7,15 @@
 #include "engine/geometry/mesh_io.hpp"
 #include "engine/scene/scene.hpp"
 #include "studies/design/study.hpp"
+#include "studies/runner/journal.hpp"
 
 #include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 namespace cisim::fuzz {
@@ -56,6 +59,40 @@ inline Outcome feed_mesh(const std::uint8_t* bytes, std::size_t size) {
     (void)load_mesh(path);
     return Outcome::accepted;
   } catch (const MeshError&) {
+    return Outcome::refused;
+  }
+}
+
+/// The journal reader used on resume on `bytes` as one run's record: framed with a valid header,
+/// size and checksum (so that the payload reaches the decoder, which random bytes would not get
+/// past the checksum), followed by the same bytes again as a torn tail, and every record the open
+/// indexes read back. Refused means the journal's own std::runtime_error.
+inline Outcome feed_journal(const std::uint8_t* bytes, std::size_t size) {
+  constexpr std::uint64_t kStudyHash = 0x5eed, kRuns = 4;
+  const std::string payload(reinterpret_cast<const char*>(bytes), size);
+  const std::string path = "/tmp/cisim_fuzz_journal_" + std::to_string(::getpid());
+  {
+    // The header as journal.cpp writes it: magic, study hash, runs, checksum of those 24 bytes.
+    std::string file("CISIMJ03", 8);
+    file.append(reinterpret_cast<const char*>(&kStudyHash), 8);
+    file.append(reinterpret_cast<const char*>(&kRuns), 8);
+    const std::uint64_t header_check = fnv1a64(file);
+    file.append(reinterpret_cast<const char*>(&header_check), 8);
+    const std::uint64_t id = 0, payload_size = payload.size(), check = fnv1a64(payload);
+    file.append("CRUN\0\0\0\0", 8);
+    file.append(reinterpret_cast<const char*>(&id), 8);
+    file.append(reinterpret_cast<const char*>(&payload_size), 8);
+    file += payload;
+    file.append(reinterpret_cast<const char*>(&check), 8);
+    file += payload;  // a torn tail: cut off by the open
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(file.data(), static_cast<std::streamsize>(file.size()));
+  }
+  try {
+    const Journal journal(path, kStudyHash, kRuns);
+    for (const auto& [run_id, entry] : journal.index()) (void)journal.read(entry);
+    return Outcome::accepted;
+  } catch (const std::runtime_error&) {
     return Outcome::refused;
   }
 }

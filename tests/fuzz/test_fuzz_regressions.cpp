@@ -46,5 +46,11 @@ TEST_CASE("every input that crashed a fuzz target ends accepted or refused", "[f
     (void)cisim::fuzz::feed_mesh(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
     ++fed;
   }
+  for (const auto& path : inputs("journal")) {
+    INFO(path);
+    const std::string bytes = read_bytes(path);
+    (void)cisim::fuzz::feed_journal(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+    ++fed;
+  }
   CHECK(fed >= 3);
 }
