@@ -10,6 +10,8 @@
 #   bash cmake/cisim.sh paraview                       # installs ParaView, opens the frames in pvbatch
 #   bash cmake/cisim.sh fuzz [runs]                    # a libFuzzer smoke of every fuzz target
 #                                                      # (clang, ASan, UBSan; CI runs it)
+#   bash cmake/cisim.sh sanitize                       # the test suite under ASan + UBSan, and the
+#                                                      # study runner's tests under TSan (CI runs it)
 #
 # CISIM_PRESET=native selects the -march=native build (results differ bitwise from portable).
 # Idempotent: with everything installed and built it only checks and re-runs.
@@ -99,11 +101,34 @@ case "$what" in
       fi
     done
     ;;
+  sanitize)
+    # The test suite built with clang, ASan and UBSan (the fuzz preset's build, so the fuzz
+    # targets' objects serve both), then the study runner's tests built with TSan. A sanitizer's
+    # report fails the test that caused it (UBSan does not recover; ASan and TSan exit non-zero).
+    # Left out under ASan, for CI's time: the built-in study's slice (220 s in the release build,
+    # which checks its bits) and the runs of SOFA's scene (README, "Sanitizers").
+    ensure_packages clang libclang-rt-14-dev
+    [[ -f build/fuzz/build.ninja ]] || cmake --preset fuzz >/dev/null
+    cmake --build --preset sanitize
+    # tests/sanitize_skip.txt (why, there): exact names, as one ctest regex.
+    slow="$(grep -v -e '^#' -e '^$' tests/sanitize_skip.txt | sed -e 's/[][\.|$(){}?+*^]/\\&/g' -e 's/^/^/' -e 's/$/$/' | paste -sd'|')"
+    ASAN_OPTIONS="detect_leaks=1:abort_on_error=0" UBSAN_OPTIONS="print_stacktrace=1" \
+      LSAN_OPTIONS="suppressions=$here/tests/fuzz/lsan.supp" \
+      ctest --test-dir build/fuzz -j "$(nproc)" --output-on-failure -E "$slow"
+    [[ -f build/tsan/build.ninja ]] || cmake --preset tsan >/dev/null
+    cmake --build --preset tsan
+    # Under TSan: the runner's tests that run threads or resume, not the built-in study's slice
+    # (220 s in the release build), the plots (Python) or the shards (one thread each).
+    TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$here/tests/tsan.supp" \
+      exec ctest --test-dir build/tsan -j "$(nproc)" --output-on-failure \
+      -E 'every run of the built-in study|plot script|drawn one picture|shard'
+
+    ;;
   paraview)
     # ParaView (about 600 MB) is not part of the default set: this installs it and runs the test
     # that opens cisim's frames in pvbatch (skipped, and saying so, where it is missing).
     ensure_packages paraview python3-paraview xvfb xauth
     exec ctest --preset "$preset" -R "ParaView reads every block"
     ;;
-  *) echo "usage: bash cmake/cisim.sh study|run|test|bench|fuzz|paraview [args]" >&2; exit 2 ;;
+  *) echo "usage: bash cmake/cisim.sh study|run|test|bench|fuzz|sanitize|paraview [args]" >&2; exit 2 ;;
 esac

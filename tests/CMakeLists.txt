@@ -1,5 +1,29 @@
 include(Catch)
 # Tests read ../shared beside the clone; CI=true makes a missing file a failure.
+
+# What every test executable needs: the libraries, and where the binary, ../shared and the sources are.
+function(cisim_test_executable target)
+  target_link_libraries(${target} PRIVATE cisim_studies cisim_io cisim_engine cisim_kernels Catch2::Catch2WithMain
+                                            TBB::tbb)
+  target_compile_definitions(${target} PRIVATE
+    CISIM_EXE="$<TARGET_FILE:cisim>"
+    CISIM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    CISIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(${target} cisim)
+endfunction()
+
+# The study runner's tests alone (the journal, the sweep and its threads, shards): what the
+# ThreadSanitizer build runs (the tsan preset, README "Sanitizers").
+if(CISIM_RUNNER_TESTS)
+  add_executable(cisim_runner_tests studies/runner/test_journal.cpp studies/runner/test_sweep.cpp
+                                    studies/runner/test_study_merge.cpp)
+  cisim_test_executable(cisim_runner_tests)
+  catch_discover_tests(cisim_runner_tests EXTRA_ARGS --warn NoTests)
+endif()
+if(NOT CISIM_BUILD_TESTS)
+  return()
+endif()
+
 add_executable(cisim_tests
   kernels/test_beam_element.cpp
   kernels/test_block_tridiagonal.cpp
@@ -41,13 +65,7 @@ add_executable(cisim_tests
   studies/runner/test_study_merge.cpp
   studies/stats/test_statistics.cpp
 )
-target_link_libraries(cisim_tests PRIVATE cisim_studies cisim_io cisim_engine cisim_kernels Catch2::Catch2WithMain
-                                          TBB::tbb)
-target_compile_definitions(cisim_tests PRIVATE
-  CISIM_EXE="$<TARGET_FILE:cisim>"
-  CISIM_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
-  CISIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-add_dependencies(cisim_tests cisim)
+cisim_test_executable(cisim_tests)
 if(CISIM_MPI)
   # mpirun -np N cisim sweep; and the build without MPI, which must refuse it.
   target_sources(cisim_tests PRIVATE studies/runner/test_mpi_study.cpp)

@@ -126,6 +126,7 @@ double quantile(const ParameterSpec& p, double u) {
       return boost::math::quantile(boost::math::normal_distribution<double>(p.mean, p.sd), u);
     case Distribution::log_normal:
       return p.median * std::exp(p.sigma * boost::math::quantile(boost::math::normal_distribution<double>(), u));
+    case Distribution::log_uniform: return std::exp(std::log(p.min) + u * (std::log(p.max) - std::log(p.min)));
   }
   return std::nan("");
 }

@@ -19,9 +19,9 @@ enum class DesignKind { grid, monte_carlo, latin_hypercube, sobol, saltelli };
 const char* design_name(DesignKind kind);
 
 /// The distribution of a parameter in a random (non-grid) design.
-enum class Distribution { uniform, normal, log_normal };
+enum class Distribution { uniform, normal, log_normal, log_uniform };
 
-/// "uniform", "normal" or "log_normal".
+/// "uniform", "normal", "log_normal" or "log_uniform".
 const char* distribution_name(Distribution distribution);
 
 /// One varied scene value.
@@ -31,7 +31,7 @@ struct ParameterSpec {
   bool integer = false;          ///< the scene key holds an integer (values are rounded)
   std::vector<double> values;    ///< grid: the values, in the key's own unit
   Distribution distribution = Distribution::uniform;  ///< random designs
-  double min = 0.0, max = 0.0;   ///< uniform
+  double min = 0.0, max = 0.0;   ///< uniform; log_uniform (both > 0: uniform in the logarithm)
   double mean = 0.0, sd = 0.0;   ///< normal
   double median = 0.0, sigma = 0.0;  ///< log_normal: median and the sd of its logarithm
 };

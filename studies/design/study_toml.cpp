@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -38,6 +39,7 @@ const char* distribution_name(Distribution distribution) {
     case Distribution::uniform: return "uniform";
     case Distribution::normal: return "normal";
     case Distribution::log_normal: return "log_normal";
+    case Distribution::log_uniform: return "log_uniform";
   }
   return "?";
 }
@@ -230,9 +232,15 @@ ParameterSpec read_parameter(const toml::table& p, std::size_t index, DesignKind
     spec.sigma = required_number(p, "sigma", path + ".sigma", src, need + " with distribution \"log_normal\" needs median and sigma");
     if (!(spec.median > 0.0)) fail(src, p.get("median"), path + ".median", "must be > 0");
     if (!(spec.sigma > 0.0)) fail(src, p.get("sigma"), path + ".sigma", "must be > 0 (the sd of the value's logarithm)");
+  } else if (dist == "log_uniform") {  // a factor's range, such as x/÷ 100: each decade equally likely
+    spec.distribution = Distribution::log_uniform;
+    spec.min = required_number(p, "min", path + ".min", src, need + " with distribution \"log_uniform\" needs min and max");
+    spec.max = required_number(p, "max", path + ".max", src, need + " with distribution \"log_uniform\" needs min and max");
+    if (!(spec.min > 0.0)) fail(src, p.get("min"), path + ".min", "must be > 0 (a log-uniform law is over positive values)");
+    if (!(spec.max > spec.min)) fail(src, p.get("max"), path + ".max", fmt::format("must be above min = {}", spec.min));
   } else {
     fail(src, p.get("distribution") != nullptr ? p.get("distribution") : &p, path + ".distribution",
-         fmt::format("{}; expected \"uniform\", \"normal\" or \"log_normal\"",
+         fmt::format("{}; expected \"uniform\", \"normal\", \"log_normal\" or \"log_uniform\"",
                      dist.empty() ? "missing" : fmt::format("unknown distribution '{}'", dist)));
   }
   return spec;
@@ -244,8 +252,27 @@ double centre(const ParameterSpec& p) {
     case Distribution::uniform: return 0.5 * (p.min + p.max);
     case Distribution::normal: return p.mean;
     case Distribution::log_normal: return p.median;
+    case Distribution::log_uniform: return std::sqrt(p.min * p.max);
   }
   return 0.0;
+}
+
+/// Grid values checked up front, per parameter: every value of a list up to this long; of a longer
+/// one (a fine range), its smallest, its largest and values evenly spread between. Each check
+/// builds a scene (0.3 ms): a range of 10^6 steps took 5 min to check, and 23 s under ASan to
+/// reach a refused value 8000 steps in. Any value left unchecked that the scene refuses fails its
+/// own runs, with the scene's message (README, "Studies").
+constexpr std::size_t kCheckedGridValues = 200;
+
+/// The grid values of a parameter that check_values_give_scenes builds scenes for.
+std::vector<double> grid_probes(const std::vector<double>& values) {
+  if (values.size() <= kCheckedGridValues) return values;
+  std::vector<double> probes;
+  probes.push_back(*std::min_element(values.begin(), values.end()));
+  probes.push_back(*std::max_element(values.begin(), values.end()));
+  for (std::size_t j = 0; j < kCheckedGridValues - 2; ++j)
+    probes.push_back(values[j * (values.size() - 1) / (kCheckedGridValues - 3)]);
+  return probes;
 }
 
 /// Refuses values that would make the base scene invalid, naming the parameter's line.
@@ -253,7 +280,7 @@ void check_values_give_scenes(const StudySpec& study, const ScenePatcher& base, 
                               const Source& src) {
   for (std::size_t i = 0; i < study.parameters.size(); ++i) {
     const ParameterSpec& p = study.parameters[i];
-    std::vector<double> probes = p.values;
+    std::vector<double> probes = grid_probes(p.values);
     if (study.design != DesignKind::grid) probes = {centre(p)};
     for (double v : probes) {
       try {
@@ -426,7 +453,8 @@ std::string study_json(const StudySpec& study) {
       t.insert("values", values);
     } else {
       t.insert("distribution", distribution_name(p.distribution));
-      if (p.distribution == Distribution::uniform) t.insert("min", p.min), t.insert("max", p.max);
+      if (p.distribution == Distribution::uniform || p.distribution == Distribution::log_uniform)
+        t.insert("min", p.min), t.insert("max", p.max);
       if (p.distribution == Distribution::normal) t.insert("mean", p.mean), t.insert("sd", p.sd);
       if (p.distribution == Distribution::log_normal) t.insert("median", p.median), t.insert("sigma", p.sigma);
     }

@@ -144,6 +144,39 @@ TEST_CASE("quantiles: uniform, normal and log-normal", "[studies][design]") {
   CHECK(quantile(p, 0.8413447) == Approx(250.0 * std::exp(0.2)).epsilon(1e-6));
 }
 
+TEST_CASE("a log-uniform law puts each decade of a factor range equally often", "[studies][design]") {
+  // The stress study's modulus x/÷ 100 (1e-2 .. 1e2): 40 Latin hypercube strata, 10 a decade.
+  const StudySpec s = study("design = \"latin_hypercube\"\nsamples = 40", R"(
+[[parameter]]
+path = "implant.sections[0].youngs_modulus_MPa"
+distribution = "log_uniform"
+min = 0.1
+max = 1000.0
+)");
+  const auto p = design_points(s);
+  int per_decade[4] = {0, 0, 0, 0};
+  for (double v : p) {
+    REQUIRE(v >= 0.1);
+    REQUIRE(v <= 1000.0);
+    ++per_decade[std::min(3, static_cast<int>(std::floor(std::log10(v) + 1.0)))];
+  }
+  for (int d = 0; d < 4; ++d) CHECK(per_decade[d] == 10);
+  ParameterSpec q;
+  q.distribution = Distribution::log_uniform;
+  q.min = 0.1;
+  q.max = 1000.0;
+  CHECK(quantile(q, 0.5) == Approx(10.0).epsilon(1e-12));  // the geometric mean
+  CHECK(quantile(q, 0.25) == Approx(1.0).epsilon(1e-12));
+  // Not positive: refused with the key.
+  CHECK_THROWS_WITH(study("design = \"monte_carlo\"\nsamples = 4", R"(
+[[parameter]]
+path = "contact.friction"
+distribution = "log_uniform"
+min = 0.0
+max = 1.0
+)"), Catch::Contains("min") && Catch::Contains("must be > 0"));
+}
+
 TEST_CASE("a tool tilt moves the insertion axis by the tilt angle", "[studies][design]") {
   // The angle between the two axes, in the entry frame where a = (cos t, -sin t cos p, -sin t sin p).
   auto axis = [](double t_deg, double p_deg) {

@@ -111,3 +111,17 @@ TEST_CASE("a study's dotted key of 40,000 parts is refused before the parser, wi
   CHECK(why.find("s.toml:2:") == 0);
   CHECK(why.find("more than 32 parts") != std::string::npos);
 }
+
+TEST_CASE("a range of 10^6 steps is checked at its ends and between, not value by value", "[studies][study_toml]") {
+  // 890,001 angles, all inside the scene's 0-89 deg: the study parses with every value (each
+  // value's scene was built, 0.3 ms each, before: 5 min for this range).
+  const StudySpec s = parse_study_text("[[parameter]]\npath = \"insertion.angle_deg\"\nrange = [0.0, 89.0, 0.0001]\n", "s.toml");
+  REQUIRE(s.parameters.size() == 1u);
+  CHECK(s.parameters[0].values.size() == 890001u);
+  CHECK(s.parameters[0].values.back() == Approx(89.0));
+  // One past the scene's range, 8000 steps in: refused, naming the largest value (found by the fuzzer
+  // as a 23 s check under ASan).
+  const std::string e = refusal("[[parameter]]\npath = \"insertion.angle_deg\"\nrange = [9.0, 8878.0, 0.01]\n");
+  CHECK_THAT(e, Catch::Contains("s.toml:1:1: parameter[0]"));
+  CHECK_THAT(e, Catch::Contains("insertion.angle_deg = 8878"));
+}

@@ -148,6 +148,34 @@ TEST_CASE("a full disk stops a study with a clean error, and the same command co
   }
 }
 
+TEST_CASE("a read-only output folder is a clean error before any run, naming the file, with nothing written",
+          "[studies][sweep]") {
+  TempDir dir;
+  std::ofstream(dir.file("study.toml")) << kStudy;
+  namespace fs = std::filesystem;
+  const fs::perms read_exec = fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                              fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec;
+  fs::permissions(dir.path, read_exec | fs::perms::owner_write);
+  fs::permissions(dir.file("study.toml"), fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
+  fs::create_directory(dir.path / "read_only");
+  fs::permissions(dir.path / "read_only", read_exec);
+  // Root writes into any folder: as root (CI), the command runs as nobody, for whom it is read-only.
+  const std::string as_user = ::geteuid() == 0 ? "setpriv --reuid=65534 --regid=65534 --clear-groups " : "";
+  const std::string log = dir.file("read_only.log");
+  const std::string cmd = fmt::format("cd '{}' && {}'{}' sweep study.toml -o read_only/out.h5 -j 1 -q > '{}' 2>&1",
+                                      dir.path.string(), as_user, CISIM_EXE, log);
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  INFO(text);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 4);  // the output could not be written
+  CHECK_THAT(text, Catch::Contains("read_only/out.h5"));
+  CHECK_THAT(text, Catch::Contains("Permission denied"));
+  CHECK(fs::is_empty(dir.path / "read_only"));
+  fs::permissions(dir.path / "read_only", read_exec | fs::perms::owner_write);  // for the clean-up
+}
+
 TEST_CASE("failed runs are recorded with their reason and the study goes on", "[studies][sweep]") {
   TempDir dir;
   std::ofstream(dir.file("study.toml")) << kStudy;
