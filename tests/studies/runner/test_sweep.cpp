@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <random>
 #include <set>
 #include <string>
 #include <thread>
@@ -37,14 +38,14 @@ using cisim::test::require_same_data;
 using cisim::test::wait_for_journal;
 
 /// Starts `cisim sweep` in the background; returns its pid.
-pid_t start_sweep(const TempDir& dir, const std::string& study, const std::string& out) {
+pid_t start_sweep(const TempDir& dir, const std::string& study, const std::string& out, const char* threads = "1") {
   const pid_t pid = ::fork();
   if (pid == 0) {
     if (::chdir(dir.path.c_str()) != 0) ::_exit(127);
     const std::string log = dir.file("background.log");
     std::freopen(log.c_str(), "w", stdout);
     std::freopen(log.c_str(), "a", stderr);
-    ::execl(CISIM_EXE, CISIM_EXE, "sweep", study.c_str(), "-o", out.c_str(), "-j", "1", static_cast<char*>(nullptr));
+    ::execl(CISIM_EXE, CISIM_EXE, "sweep", study.c_str(), "-o", out.c_str(), "-j", threads, static_cast<char*>(nullptr));
     ::_exit(127);
   }
   return pid;
@@ -115,6 +116,79 @@ TEST_CASE("a study killed part-way continues where it stopped and ends with the 
   const cisim::h5::Reader r(dir.file("reference.h5"));
   const auto ids = r.read_int64("/runs/summary/run_id");
   CHECK(std::set<std::int64_t>(ids.begin(), ids.end()).size() == 12u);
+}
+
+TEST_CASE("a 300-run study killed by kill -9 at 20 random moments, resumed each time, ends with one run's data",
+          "[studies][sweep]") {
+  // 300 short insertions (8 mm, 20 elements: about 4 s on 2 threads), so that the kills land in
+  // every phase of a sitting: starting, reading the journal, running, appending, snapshotting.
+  constexpr const char* kManyRuns = R"(title = "300 short runs"
+seed = 5
+[repetitions]
+count = 150
+tool_tilt_sd_deg = 0.5
+[[parameter]]
+path = "contact.friction"
+values = [0.1, 0.3]
+[[parameter]]
+path = "implant.elements"
+values = [20]
+[[parameter]]
+path = "insertion.target_depth_mm"
+values = [8.0]
+)";
+  TempDir dir;
+  std::ofstream(dir.file("many.toml")) << kManyRuns;
+  REQUIRE(cisim_in(dir, "sweep many.toml -o reference.h5 -j 2 -q") == 0);
+  std::mt19937 random(20261218);  // random moments, the same ones every time
+  std::uniform_int_distribution<int> delay_ms(10, 400);
+  // Whole records in the journal (a 32-byte header; each record a 24-byte head whose last 8 bytes
+  // are the payload size, the payload, an 8-byte checksum): a torn tail is not one.
+  auto journal_records = [&] {
+    std::ifstream in(dir.file("killed.h5.journal"), std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::size_t at = 32, records = 0;
+    while (at + 24 <= bytes.size()) {
+      std::uint64_t payload = 0;
+      std::memcpy(&payload, bytes.data() + at + 16, 8);
+      if (at + 24 + payload + 8 > bytes.size()) break;
+      at += 24 + payload + 8;
+      ++records;
+    }
+    return records;
+  };
+  int interrupted = 0;  // kills that found the study unfinished
+  std::size_t last_records = 0;
+  for (int k = 0; k < 20; ++k) {
+    const pid_t pid = start_sweep(dir, "many.toml", "killed.h5", "2");
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(random)));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    if (std::filesystem::exists(dir.file("killed.h5.journal")) && WIFSIGNALED(status)) {
+      ++interrupted;
+      // A sitting never loses a whole record the ones before wrote (a torn last one is cut off).
+      const std::size_t records = journal_records();
+      CHECK(records >= last_records);
+      last_records = records;
+    }
+    // Whatever the moment, a readable file is there.
+    if (std::filesystem::exists(dir.file("killed.h5"))) {
+      const cisim::h5::Reader r(dir.file("killed.h5"));
+      CHECK(r.read_int64_attribute("/", "runs_done") <= 300);
+    }
+  }
+  INFO("kills that found the study unfinished: " << interrupted);
+  CHECK(interrupted >= 10);
+  std::string log;
+  REQUIRE(cisim_in(dir, "sweep many.toml -o killed.h5 -j 2", &log) == 0);
+  require_same_data(dir.file("reference.h5"), dir.file("killed.h5"));
+  const cisim::h5::Reader r(dir.file("killed.h5"));
+  const auto ids = r.read_int64("/runs/summary/run_id");
+  CHECK(ids.size() == 300u);                                                    // none lost
+  CHECK(std::set<std::int64_t>(ids.begin(), ids.end()).size() == 300u);        // none twice
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path))
+    CHECK(entry.path().string().find(".tmp-") == std::string::npos);            // no temporary left
 }
 
 TEST_CASE("a full disk stops a study with a clean error, and the same command continues to the same data",
