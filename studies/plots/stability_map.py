@@ -52,6 +52,9 @@ def main():
     s, p, t = f["runs/summary"], f["runs/params"], f["runs/traces"]
     status = s["status"][()]
     runs = len(status)
+    names = text(s["status"].attrs["names"]).split(",") if "names" in s["status"].attrs else NAMES
+    if names != NAMES:
+        raise SystemExit(f"{args.study}: outcome names {names}, this script knows {NAMES}")
     if runs == 0:
         raise SystemExit(f"{args.study}: no run has finished yet ({text(f.attrs['status'])})")
     reason = [text(r) for r in s["reason"][()]]
