@@ -8,18 +8,20 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 namespace cisim::test {
 
-/// A fresh directory under the system temp dir, removed when the object goes.
+/// A fresh directory under the system temp dir, removed when the object goes. Made by mkdtemp, so
+/// that it is new even where a killed test left its own behind: a name from the process id was
+/// reused (pid_max is 32768 in CI's container) and a test found the old one's files.
 struct TempDir {
   std::filesystem::path path;
   TempDir() {
-    static int counter = 0;
-    path = std::filesystem::temp_directory_path() /
-           ("cisim-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-    std::filesystem::create_directories(path);
+    std::string name = (std::filesystem::temp_directory_path() / "cisim-test-XXXXXX").string();
+    if (::mkdtemp(name.data()) == nullptr) throw std::runtime_error("cannot make a temporary directory: " + name);
+    path = name;
   }
   ~TempDir() {
     std::error_code ec;
