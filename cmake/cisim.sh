@@ -117,11 +117,13 @@ case "$what" in
       ctest --test-dir build/fuzz -j "$(nproc)" --output-on-failure -E "$slow"
     [[ -f build/tsan/build.ninja ]] || cmake --preset tsan >/dev/null
     cmake --build --preset tsan
-    # Under TSan: the runner's tests that run threads or resume, not the built-in study's slice
-    # (220 s in the release build), the plots (Python) or the shards (one thread each).
+    # Under TSan: the runner's tests that run threads or resume. Not the built-in study's slice
+    # (220 s in the release build), the plots (Python), the shards (one thread each), and, for
+    # CI's time, the single kill and the full disk (125 s and 79 s under TSan): the 300-run test's
+    # 20 kills resume on 2 threads, and the release and ASan suites run both.
     TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$here/tests/tsan.supp" \
       exec ctest --test-dir build/tsan -j "$(nproc)" --output-on-failure \
-      -E 'every run of the built-in study|plot script|drawn one picture|shard'
+      -E 'every run of the built-in study|plot script|drawn one picture|shard|killed part-way|full disk'
 
     ;;
   paraview)
