@@ -121,9 +121,15 @@ case "$what" in
     # (220 s in the release build), the plots (Python), the shards (one thread each), and, for
     # CI's time, the single kill and the full disk (125 s and 79 s under TSan): the 300-run test's
     # 20 kills resume on 2 threads, and the release and ASan suites run both.
-    TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$here/tests/tsan.supp" \
-      exec ctest --test-dir build/tsan -j "$(nproc)" --output-on-failure \
-      -E 'every run of the built-in study|plot script|drawn one picture|shard|killed part-way|full disk'
+    # The reports of the cisim processes the tests start go to files, printed if a test fails.
+    reports="$(mktemp -d)"
+    trap 'rm -rf "$reports"' EXIT
+    if ! TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:log_path=$reports/tsan:suppressions=$here/tests/tsan.supp" \
+      ctest --test-dir build/tsan -j "$(nproc)" --output-on-failure \
+      -E 'every run of the built-in study|plot script|drawn one picture|shard|killed part-way|full disk'; then
+      cat "$reports"/tsan* 2>/dev/null || true
+      exit 1
+    fi
 
     ;;
   paraview)
