@@ -18,6 +18,7 @@ add_library(cisim_engine
   contact/contact_newton.cpp
   contact/contact_record.cpp
   contact/contact_stability.cpp
+  contact/energy_ledger.cpp
   contact/contact_static_solver.cpp
   contact/load_stepping.cpp
   contact/plausibility.cpp

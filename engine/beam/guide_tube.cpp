@@ -93,6 +93,16 @@ void add_guide_residual(const GuideTube& guide, BeamWorkspace& ws) {
   });
 }
 
+double guide_energy_mJ(const GuideTube& guide, const BeamWorkspace& ws) {
+  double sum = 0.0;
+  for_each_held_point(guide, ws, [&](const HeldPoint& p) {
+    Eigen::Vector3d offset, lateral;
+    held_errors(guide, ws, p, offset, lateral);
+    sum += 0.5 * (guide.lateral_stiffness_N_mm * offset.squaredNorm() + guide.angular_stiffness_N_mm * lateral.squaredNorm());
+  });
+  return sum;
+}
+
 void add_guide_stiffness(const GuideTube& guide, BeamWorkspace& ws) {
   const Eigen::Matrix3d lat = Eigen::Matrix3d::Identity() - guide.axis * guide.axis.transpose();
   auto& K = ws.stiffness;

@@ -41,6 +41,8 @@ struct GuideReaction {
 
 /// Adds the guide's part of the residual (the gradient of its penalty energy) to ws.residual.
 void add_guide_residual(const GuideTube& guide, BeamWorkspace& ws);
+/// The penalty's energy, 1/2 k |offset|^2 + 1/2 k_a |lateral|^2 over the held points, N mm.
+double guide_energy_mJ(const GuideTube& guide, const BeamWorkspace& ws);
 
 /// Adds the guide's stiffness (Gauss-Newton: exact where the held points are on the axis) to
 /// ws.stiffness; it couples only neighbouring nodes, so the tangent stays block tridiagonal.

@@ -47,6 +47,11 @@ std::string describe(const SolveFailure& f) {
         return fmt::format("the state converged at load factor {:.6g} is not finite (a NaN or an infinity in its "
                            "positions or forces): no physical state, refused",
                            f.load_factor);
+      if (f.energy)
+        return fmt::format("the state converged at load factor {:.6g} holds {:.4g} mJ of elastic and kinetic energy "
+                           "beyond the start's, more than {:.3g} times the {:.4g} mJ that the tool and the loads have put "
+                           "in (the walls do no work, friction only takes): no push could make it, the state is refused",
+                           f.load_factor, f.stored_energy_mJ, f.energy_limit, f.input_work_mJ);
       return fmt::format("the state converged at load factor {:.6g} is out of balance: the sum of its {} is {:.3g} "
                          "of its largest (limit {:.3g}): a force is miscounted, the state is refused",
                          f.load_factor, f.moment ? "moments" : "forces", f.imbalance, f.balance_limit);

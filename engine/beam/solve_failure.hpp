@@ -15,7 +15,8 @@ enum class SolveFailureKind : int {
   no_dynamic_step,  ///< a time step cut to its floor without convergence
   dynamic_budget,   ///< the load followed only in ever more time steps: the solve's budget spent
   creep,            ///< accepted steps each far below the nominal increment, for too long
-  implausible_state,  ///< a converged state that no push could make: not finite, or out of balance
+  implausible_state,  ///< a converged state that no push could make: not finite, out of balance, or
+                      ///< holding more energy than was put in
 };
 
 /// The last kind, for range checks and listings.
@@ -40,6 +41,10 @@ struct SolveFailure {
   double imbalance = 0.0;          ///< implausible_state: the balance found (NaN: not finite) ...
   double balance_limit = 0.0;      ///< ... against this limit
   bool moment = false;             ///< ... of the moments (else of the forces)
+  bool energy = false;             ///< implausible_state: more energy held than put in (below) ...
+  double stored_energy_mJ = 0.0;   ///< ... held beyond the start's, N mm ...
+  double input_work_mJ = 0.0;      ///< ... against the work put in ...
+  double energy_limit = 0.0;       ///< ... times at most this
   std::string last_attempt;        ///< why the last Newton attempt failed (the iterate's words)
 
   bool failed() const { return kind != SolveFailureKind::none; }

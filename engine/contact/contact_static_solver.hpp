@@ -57,6 +57,10 @@ struct ContactStepRecord {
   double time_step_s = 0.0;               ///< its length (0 for a quasi-static step)
   double kinetic_energy_mJ = 0.0;         ///< at the end of the step (0 for a quasi-static one)
   double max_speed_mm_s = 0.0;            ///< fastest node at the end of the step
+  // The energy audit (energy_ledger.hpp), N mm = mJ.
+  double input_work_mJ = 0.0;     ///< the clamp's and the tip loads' work since the start
+  double initial_energy_mJ = 0.0; ///< the energy held at the start (a pre-curved array in its tube)
+  double stored_energy_mJ = 0.0;  ///< held now: the implant's strain, the guide's and the membrane's, the motion's
   double force_balance = 0.0;   ///< |reaction + tip load + wall, membrane and guide forces| / force scale
   double moment_balance = 0.0;  ///< the same for moments about the base, over force scale x length
   double max_penetration_mm = 0.0;        ///< max(-gap) over the contacts, 0 if none penetrates
@@ -115,6 +119,8 @@ struct ContactStaticResult {
   int dynamic_episodes = 0;    ///< times the solve went dynamic because no equilibrium was near
   double dynamic_time_ms = 0.0;  ///< wall time spent in dynamic steps (accepted or not)
   int stability_checks = 0;    ///< equilibria whose stability was checked
+  int energy_checks = 0;       ///< accepted states whose energy was audited (plausibility.hpp)
+  double max_energy_ratio = 0.0;  ///< the largest energy held (beyond the start's) over the work put in
   std::vector<StabilityLoss> stability_losses;  ///< every loss of stability, in order
   bool has_membrane = false;          ///< the solve had a membrane to meet
   MembraneCounters membrane_counters; ///< its work, and the increments that needed none

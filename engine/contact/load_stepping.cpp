@@ -119,6 +119,10 @@ LoadStepping::LoadStepping(const BeamModel& model, const LoadSpec& load_spec, co
   ctx.step_limit_mm = contact_spec.margin_mm > 0.0 ? contact_spec.margin_mm : radius_min;
   result.collision_points = cw.points.count();
   collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.step_start_mm);
+  evaluate_elements(model, ws, false);  // the start's energy and clamp force, for the energy audit
+  start_ledger(ledger, ctx, ws);
+  // Energies below a millionth of the force scale's over the implant's length are round-off.
+  energy_floor_mJ = 1e-6 * ctx.force_scale_N * model.length_mm;
 }
 
 void begin_attempt(LoadStepping& s) {
@@ -291,17 +295,6 @@ Next accept_step(LoadStepping& s, const NewtonOutcome& o) {
   rec.membrane_queries_made = s.cw.membrane_cache.queries_made - s.membrane_made0;
   rec.membrane_queries_skipped = s.cw.membrane_cache.queries_skipped - s.membrane_skipped0;
   record_diagnostics(s.ctx, s.ws, s.cw, s.load_factor, rec);  // (with v_n: the step's inertia forces)
-  const double limit = s.balance_limit;
-  if (const Implausibility why = implausible_state(rec, limit); why != Implausibility::none) {
-    s.result.failure = SolveFailure{.kind = SolveFailureKind::implausible_state, .load_factor = s.load_factor,
-                                    .imbalance = why == Implausibility::non_finite
-                                                     ? std::numeric_limits<double>::quiet_NaN()
-                                                     : (why == Implausibility::moment_imbalance ? rec.moment_balance
-                                                                                                : rec.force_balance),
-                                    .balance_limit = limit,
-                                    .moment = why == Implausibility::moment_imbalance};
-    return Next::stop;
-  }
   s.settled = false;
   if (s.dynamic) {
     update_velocity(s.time_step, s.ws, s.velocity);  // v = dq / h
@@ -323,6 +316,24 @@ Next accept_step(LoadStepping& s, const NewtonOutcome& o) {
                 s.episode_steps + 1 >= kMaxEpisodeSteps;
   } else {
     ++s.result.quasi_static_steps;
+  }
+  const double limit = s.balance_limit;
+  audit_step(s.ledger, s.ctx, s.ws, s.cw, s.load_factor, rec);  // work in, energy held
+  ++s.result.energy_checks;
+  s.result.max_energy_ratio = std::max(s.result.max_energy_ratio, energy_ratio(rec));
+  if (const Implausibility why = implausible_state(rec, limit, s.energy_floor_mJ); why != Implausibility::none) {
+    s.result.failure = SolveFailure{.kind = SolveFailureKind::implausible_state, .load_factor = s.load_factor,
+                                    .imbalance = why == Implausibility::non_finite
+                                                     ? std::numeric_limits<double>::quiet_NaN()
+                                                     : (why == Implausibility::moment_imbalance ? rec.moment_balance
+                                                                                                : rec.force_balance),
+                                    .balance_limit = limit,
+                                    .moment = why == Implausibility::moment_imbalance,
+                                    .energy = why == Implausibility::energy_excess,
+                                    .stored_energy_mJ = rec.stored_energy_mJ - rec.initial_energy_mJ,
+                                    .input_work_mJ = rec.input_work_mJ,
+                                    .energy_limit = kEnergyLimit};
+    return Next::stop;
   }
   s.result.steps.push_back(rec);
   keep_contact_forces(s.ctx, s.cw, s.ctx.spec.friction, s.result.final_contacts);

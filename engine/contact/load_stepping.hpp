@@ -4,6 +4,7 @@
 /// one function per stage. `solve_contact_static` (contact_static_solver.cpp) calls them in order.
 
 #include "engine/contact/contact_step.hpp"
+#include "engine/contact/energy_ledger.hpp"
 
 #include "engine/beam/beam_workspace.hpp"
 #include "engine/beam/inertia.hpp"
@@ -55,6 +56,8 @@ struct LoadStepping {
   int dynamic_step_budget;
   double balance_limit;        ///< an accepted state out of balance beyond this is refused (plausibility.hpp)
   double unstable_at = -1.0;   ///< while locating a loss of stability: the lowest unstable load factor found
+  EnergyLedger ledger;         ///< work in against energy held (energy_ledger.hpp)
+  double energy_floor_mJ = 0.0;  ///< energies below this are round-off (plausibility.hpp)
 
   LoadStepping(const BeamModel& model, const LoadSpec& load, const SolverSpec& solver, const ContactSpec& contact_spec,
                const SurfaceIndex& wall, const MembraneGeometry* membrane, const GuideTube* guide);

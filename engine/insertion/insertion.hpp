@@ -84,6 +84,8 @@ struct InsertionIncrement {
   bool dynamic = false;               ///< an implicit time step (no equilibrium was near)
   double time_step_s = 0.0;           ///< its length; 0 for an equilibrium increment
   double kinetic_energy_mJ = 0.0;     ///< the implant's kinetic energy after a time step (N mm)
+  double input_work_mJ = 0.0;         ///< the tool's work since the start (N mm)
+  double stored_energy_mJ = 0.0;      ///< the energy held beyond the start's: strain, guide, membrane, motion (N mm)
   double wall_normal_force_N = 0.0;   ///< sum of the walls' normal forces
   double wall_friction_force_N = 0.0; ///< sum of the walls' friction force magnitudes
   Eigen::Vector3d wall_force_N = Eigen::Vector3d::Zero();  ///< the walls' resultant on the implant

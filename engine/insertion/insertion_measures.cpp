@@ -67,6 +67,8 @@ void record_increment(const InsertionModel& model, InsertionState& state, const 
   inc.dynamic = rec.dynamic;
   inc.time_step_s = rec.time_step_s;
   inc.kinetic_energy_mJ = rec.kinetic_energy_mJ;
+  inc.input_work_mJ = rec.input_work_mJ;
+  inc.stored_energy_mJ = rec.stored_energy_mJ - rec.initial_energy_mJ;
   inc.wall_normal_force_N = rec.wall_normal_force_N;
   inc.wall_friction_force_N = rec.wall_friction_force_N;
   inc.wall_force_N = rec.wall_force_N;

@@ -72,6 +72,12 @@ const Column<double> kScalarColumns[] = {
     {"time_step", "s", "length of the time step (0 for an equilibrium)", [](I i) { return i.time_step_s; }},
     {"kinetic_energy", "mJ", "the implant's kinetic energy after the time step (N mm)",
      [](I i) { return i.kinetic_energy_mJ; }},
+    {"input_work", "mJ", "the tool's work on the implant since the start, trapezoid over the increments (N mm)",
+     [](I i) { return i.input_work_mJ; }},
+    {"stored_energy", "mJ",
+     "energy the implant, the guide and the membrane hold beyond the start's, strain and kinetic (N mm): at most "
+     "input_work, the rest went to friction and damping",
+     [](I i) { return i.stored_energy_mJ; }},
 };
 const Column<int> kCountColumns[] = {
     {"contacts", "1", "contacts carrying a force", [](I i) { return i.contacts; }},
@@ -136,6 +142,9 @@ void write_stability(h5::Writer& out, const ContactStaticResult& solve, double t
   put(out, "/stability/mode_node", node, "1", "the node the falling mode moves most (0 = the tool's clamp)");
   put_rows(out, "/stability/mode_direction", direction, 3, "1", "that node's direction of fall, unit, x y z");
   out.write_attribute("/stability", "checks", static_cast<std::int64_t>(solve.stability_checks));
+  // The energy audit of every accepted state (plausibility.hpp): held over put in, at most kEnergyLimit.
+  out.write_attribute("/stability", "energy_checks", static_cast<std::int64_t>(solve.energy_checks));
+  out.write_attribute("/stability", "max_energy_ratio", solve.max_energy_ratio);
   out.write_attribute("/stability", "losses", static_cast<std::int64_t>(solve.stability_losses.size()));
 }
 
