@@ -45,6 +45,19 @@ void record_membrane(ContactWorkspace& cw, int rows_per_contact, ContactStepReco
   rec.membrane_max_stress_MPa = state.model().max_von_mises_MPa(state.displacement);
 }
 
+Eigen::Vector3d tool_reaction_force_N(const BeamWorkspace& ws, const ContactWorkspace& cw, int rows_per_contact) {
+  Eigen::Vector3d f(ws.element_force(0, 0), ws.element_force(0, 1), ws.element_force(0, 2));
+  // A contact on the first element puts (1 - xi) of its force on the clamped node: the clamp
+  // takes that part directly, so the tool feels the element's force less it (its moment about
+  // the base node is zero).
+  for (std::size_t i = 0; i < cw.contacts.size(); ++i) {
+    const Contact& c = cw.contacts[i];
+    if (c.element != 0) continue;
+    f -= (1.0 - c.xi) * contact_force(c, cw.force.data() + i * rows_per_contact, rows_per_contact);
+  }
+  return f;
+}
+
 /// Fills a step record's balance, force sums and contact counts from the accepted iterate.
 void record_diagnostics(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, double load_factor,
                         ContactStepRecord& rec) {
@@ -83,18 +96,8 @@ void record_diagnostics(const StepContext& ctx, BeamWorkspace& ws, ContactWorksp
     rec.max_cone_violation = std::max(rec.max_cone_violation, tangential - ctx.spec.friction * lambda[0]);
   }
   if (cw.membrane) record_membrane(cw, k, rec);
-  for (int d = 0; d < 3; ++d) {
-    rec.base_reaction_force_N[d] = ws.element_force(0, d);
-    rec.base_reaction_moment_N_mm[d] = ws.element_force(0, 3 + d);
-  }
-  // A contact on the first element puts (1 - xi) of its force on the clamped node: the clamp
-  // takes that part directly, so the tool feels the element's force less it (its moment about
-  // the base node is zero).
-  for (std::size_t i = 0; i < cw.contacts.size(); ++i) {
-    const Contact& c = cw.contacts[i];
-    if (c.element != 0) continue;
-    rec.base_reaction_force_N -= (1.0 - c.xi) * contact_force(c, cw.force.data() + i * k, k);
-  }
+  rec.base_reaction_force_N = tool_reaction_force_N(ws, cw, k);
+  for (int d = 0; d < 3; ++d) rec.base_reaction_moment_N_mm[d] = ws.element_force(0, 3 + d);
   if (ctx.guide) {  // the tube's lateral hold, in the balance like any other support
     const GuideReaction g = guide_reaction(*ctx.guide, ws, base);
     rec.guide_force_N = g.force_N;

@@ -23,6 +23,7 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
       continue;
     }
     if (keep_stable(s, o) == Next::retry) continue;  // unstable: bisect toward the loss, or follow the fall
+    if (land_on_force_cap(s) == Next::retry) continue;  // past the tool's force limit: a shorter step
     if (accept_step(s, o) == Next::stop) break;      // record the state (if plausible), its forces, velocities
     choose_next_increment(s, o);                     // grow, close in on a stability loss, or settle back
     if (!report(s, observer)) break;                 // the caller's rules: an insertion's outcome

@@ -241,6 +241,9 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
 // contact_record.cpp
 /// Stage: the membrane's field, deflection and stress at an accepted step.
 void record_membrane(ContactWorkspace& cw, int rows_per_contact, ContactStepRecord& rec);
+/// The clamp's force on the implant, N (after evaluate_elements): the first element's less the
+/// share of the contacts on it that the clamped node takes directly.
+Eigen::Vector3d tool_reaction_force_N(const BeamWorkspace& ws, const ContactWorkspace& cw, int rows_per_contact);
 /// Stage: the balance, force sums and contact counts of an accepted step.
 void record_diagnostics(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, double load_factor,
                         ContactStepRecord& rec);

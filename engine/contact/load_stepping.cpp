@@ -45,6 +45,10 @@ constexpr int kMinDynamicStepBudget = 6000;
 /// A loss of stability is located to within the nominal increment over this (bisections of the
 /// step in which the equilibrium found was unstable).
 constexpr double kStabilityBisections = 1024.0;
+/// A step past the tool's force cap is halved down to this fraction of the nominal increment
+/// (0.24 um at the built-in 0.25 mm): a stiff array jammed at 60 deg, mu 1.5 still rose 380 mN in
+/// a 64th (4 um) of it.
+constexpr double kCapBisections = 1024.0;
 /// The state is pushed along the falling mode by this fraction of the implant's length.
 constexpr double kModePush = 1e-3;
 
@@ -278,6 +282,22 @@ Next keep_stable(LoadStepping& s, const NewtonOutcome& o) {
   return Next::retry;
 }
 
+Next land_on_force_cap(LoadStepping& s) {
+  if (s.dynamic || !std::isfinite(s.load.tool_force_cap_N)) return Next::proceed;
+  evaluate_elements(s.ctx.model, s.ws, false);
+  const double force_N = tool_reaction_force_N(s.ws, s.cw, s.ctx.rows_per_contact).dot(s.load.tool_force_axis);
+  if (!(force_N > s.load.tool_force_cap_N * (1.0 + kToolForceCapTolerance))) return Next::proceed;
+  const double bracket = s.target - s.load_factor;
+  if (bracket <= s.nominal_increment / kCapBisections) return Next::proceed;  // as close as it gets (a jump)
+  spdlog::debug("load {:.9g}: tool force {:.4g} mN past the cap {:.4g} mN; halving the step", s.target, 1e3 * force_N,
+                1e3 * s.load.tool_force_cap_N);
+  undo_step(s);
+  ++s.result.force_cap_cuts;
+  s.overshoot_at = s.target;
+  s.increment = 0.5 * bracket;
+  return Next::retry;
+}
+
 Next accept_step(LoadStepping& s, const NewtonOutcome& o) {
   s.load_factor = s.target;
   s.ctx.exact_steps = true;
@@ -361,6 +381,9 @@ void choose_next_increment(LoadStepping& s, const NewtonOutcome& o) {
   } else if (s.unstable_at > 0.0) {  // reached the bracket's end by another path, stable there: go on
     s.unstable_at = -1.0;
     s.increment = s.nominal_increment / 16.0;
+  } else if (s.overshoot_at > s.load_factor + 1e-12) {  // close in on the force cap the same way
+    const double bracket = s.overshoot_at - s.load_factor;
+    s.increment = bracket <= s.nominal_increment / kCapBisections ? bracket : 0.5 * bracket;
   } else {
     s.increment = std::min(s.nominal_increment, 2.0 * s.increment);
   }

@@ -56,6 +56,7 @@ struct LoadStepping {
   int dynamic_step_budget;
   double balance_limit;        ///< an accepted state out of balance beyond this is refused (plausibility.hpp)
   double unstable_at = -1.0;   ///< while locating a loss of stability: the lowest unstable load factor found
+  double overshoot_at = -1.0;  ///< while landing on the tool's force cap: the lowest load factor found past it
   EnergyLedger ledger;         ///< work in against energy held (energy_ledger.hpp)
   double energy_floor_mJ = 0.0;  ///< energies below this are round-off (plausibility.hpp)
 
@@ -74,6 +75,10 @@ Next cut_step(LoadStepping& s, const NewtonOutcome& o);
 /// An unstable equilibrium is not kept: again without exact steps, bisect toward the loss, or
 /// record it and follow the fall dynamically.
 Next keep_stable(LoadStepping& s, const NewtonOutcome& o);
+/// A step whose tool force overshoots the load's cap by more than kToolForceCapTolerance is cut
+/// in half (retry), down to kCapBisections of the nominal increment: the run lands on its force
+/// limit instead of far past it.
+Next land_on_force_cap(LoadStepping& s);
 /// Accepts the attempt: its record, its contact forces, and in a time step the velocities; stops
 /// the solve when the state is implausible (plausibility.hpp: not finite, or out of balance).
 Next accept_step(LoadStepping& s, const NewtonOutcome& o);

@@ -94,6 +94,12 @@ BeamScene insertion_scene(const BeamScene& scene, const InsertionPose& pose) {
   s.load = LoadSpec{};
   s.load.base_displacement_mm = scene.insertion.target_depth_mm * pose.axis;
   s.load.steps = std::max(1, static_cast<int>(std::ceil(scene.insertion.target_depth_mm / scene.insertion.step_mm - 1e-9)));
+  // The force limit stops the run at the first increment past it: the steps land on it, within
+  // 2 %, instead of reporting a run "blocked at 100 mN" that peaked at 145 (or at 48,942).
+  if (scene.insertion.stop_rules) {
+    s.load.tool_force_cap_N = scene.insertion.force_limit_N;
+    s.load.tool_force_axis = pose.axis;
+  }
   s.solver.duration_s = scene.insertion.target_depth_mm / scene.insertion.speed_mm_s;  // dynamics run in real time
   return s;
 }

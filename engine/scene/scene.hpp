@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <stdexcept>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -48,7 +49,15 @@ struct LoadSpec {
   /// base while its orientation stays).
   Eigen::Vector3d base_displacement_mm = Eigen::Vector3d::Zero();
   int steps = 1;
+  /// The clamp's force on the implant along tool_force_axis that a step may overshoot by at most
+  /// kToolForceCapTolerance: a step that would is bisected until it lands within (an insertion's
+  /// force limit, set by the insertion, not read from a scene). Infinite: no cap.
+  double tool_force_cap_N = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d tool_force_axis = Eigen::Vector3d::Zero();
 };
+
+/// How far past LoadSpec::tool_force_cap_N an accepted step may land (2 %).
+inline constexpr double kToolForceCapTolerance = 0.02;
 
 /// [solver] residual_tolerance's default in a scene with [insertion]. A push has no tip load: its
 /// residual is scaled by the soft array's bending force, and the stiff axial and guide terms leave

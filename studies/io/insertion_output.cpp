@@ -145,6 +145,8 @@ void write_stability(h5::Writer& out, const ContactStaticResult& solve, double t
   // The energy audit of every accepted state (plausibility.hpp): held over put in, at most kEnergyLimit.
   out.write_attribute("/stability", "energy_checks", static_cast<std::int64_t>(solve.energy_checks));
   out.write_attribute("/stability", "max_energy_ratio", solve.max_energy_ratio);
+  // Steps halved to land on the force limit instead of past it.
+  out.write_attribute("/stability", "force_cap_cuts", static_cast<std::int64_t>(solve.force_cap_cuts));
   out.write_attribute("/stability", "losses", static_cast<std::int64_t>(solve.stability_losses.size()));
 }
 

@@ -57,7 +57,7 @@ TEST_CASE("An implausible state's failure says what was out of balance, and by h
   CHECK_THAT(cisim::describe(f), Catch::Contains("is not finite"));
 }
 
-TEST_CASE("A state holding more energy than the tool put in is refused; the start's energy and round-off are not",
+TEST_CASE("A state holding more energy than the tool put in is refused, but not for the start's energy or round-off",
           "[contact][plausibility]") {
   const double limit = cisim::balance_limit(1e-6);
   auto rec = balanced();

@@ -599,3 +599,39 @@ TEST_CASE("A long free stretch buckles outside at high friction, near its Euler 
   CHECK(peak->insertion_force_N > pinned * soft);
   CHECK(peak->insertion_force_N < clamped * stiff);
 }
+
+namespace {
+
+/// The built-in insertion (calibrated array, guided) with its friction, angle and array modulus set.
+InsertionResult built_in_insertion(double mu, double angle_deg, double modulus_MPa) {
+  std::string text = default_insertion_toml();
+  for (const auto& [key, value] : {std::pair<std::string, double>{"friction", mu}, {"angle_deg", angle_deg},
+                                   {"youngs_modulus_MPa", modulus_MPa}}) {
+    const std::regex line("\n" + key + " = [^\n]*");
+    REQUIRE(std::regex_search(text, line));
+    text = std::regex_replace(text, line, fmt::format("\n{} = {}", key, value), std::regex_constants::format_first_only);
+  }
+  return insert(text);
+}
+
+}  // namespace
+
+TEST_CASE("A run blocked by the force limit lands on it, not past it", "[insertion]") {
+  // The limit was checked once per 0.25 mm increment: a stiff array (25 GPa) at 60 deg and mu 1.5
+  // jams at 1 mm and its last increment ended at 48,283 mN, reported as "blocked at 100 mN". A step
+  // past the limit by more than 2 % is now halved, down to 1/1024 of the increment.
+  const InsertionResult jam = built_in_insertion(1.5, 60.0, 25000.0);
+  INFO(status_name(jam.status) << " at " << jam.depth_mm << " mm: " << jam.reason);
+  REQUIRE(jam.status == InsertionStatus::blocked);
+  CHECK(jam.reason.find("exceeds the limit") != std::string::npos);
+  CHECK(jam.solve.force_cap_cuts > 0);
+  // The force jumps from below the limit to 143 mN within 0.24 um there: a contact arriving on a
+  // stiff array, which no shorter step resolves.
+  CHECK(jam.peak_insertion_force_N < 2.0 * 0.1);
+  // The built-in array at mu 0.6 rises smoothly into the limit: it lands within 2 % (103.7 mN before).
+  const InsertionResult rough = built_in_insertion(0.6, 0.0, 10.0);
+  INFO(status_name(rough.status) << " at " << rough.depth_mm << " mm: " << rough.reason);
+  REQUIRE(rough.status == InsertionStatus::blocked);
+  CHECK(rough.peak_insertion_force_N > 0.1);
+  CHECK(rough.peak_insertion_force_N <= 0.1 * (1.0 + kToolForceCapTolerance));
+}
