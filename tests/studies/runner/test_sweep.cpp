@@ -395,9 +395,12 @@ TEST_CASE("a study's failed runs are drawn one picture a run, each repeated to t
 /// The data hash of the built-in study's slice below (0, 20 and 80 deg, one repetition): its
 /// numbers are engine commit 01816fe's. It changed twice since, as datasets joined the data, no
 /// number moving: /runs/summary/failure_kind (0x93606b2d01e32e9b before, then 0x38edfe969730f5a3)
-/// and membrane_beyond_linear_increments (summary and aggregate). Update it only on purpose, saying
-/// why.
-constexpr std::uint64_t kBuiltinSliceHash = 0xa12273985508aafbull;
+/// and membrane_beyond_linear_increments (summary and aggregate). Then the force limit's landing
+/// (a step past it by more than 2 % is halved): of the 18 runs the two it blocked past that moved,
+/// 0 deg mu 0.45 from 103.31 to 101.50 mN at 17.195 mm (17.250) and 20 deg mu 0.6 from 102.55 to
+/// 100.50 mN at 15.250 mm (15.266); the other 16 runs' summaries kept every bit, every status stayed
+/// (0xa12273985508aafb before). Update it only on purpose, saying why.
+constexpr std::uint64_t kBuiltinSliceHash = 0x5364a30028390f93ull;
 
 TEST_CASE("every run of the built-in study ends by a physical rule, none failed", "[studies][sweep][builtin]") {
   // Issue 15: "Every run of the built-in study either completes or ends by a physical rule", and
