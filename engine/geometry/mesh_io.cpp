@@ -35,6 +35,9 @@
 #include <iterator>
 #include <limits>
 #include <map>
+#include <sstream>
+#include <string>
+#include <string_view>
 #include <system_error>
 
 namespace cisim {
@@ -162,6 +165,68 @@ bool has_line(const std::string& text, std::string_view line) {
   return false;
 }
 
+/// Bytes a PLY scalar type takes in a binary file (0: not a PLY type).
+int ply_type_size(std::string_view type) {
+  if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
+  if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
+  if (type == "int" || type == "uint" || type == "float" || type == "int32" || type == "uint32" || type == "float32")
+    return 4;
+  if (type == "double" || type == "float64") return 8;
+  return 0;
+}
+
+/// Throws when a PLY header's element counts need more bytes than the file has after the header.
+/// assimp allocates what the counts say (zeroed: a gigabyte for a count of 10^8) and reads a
+/// vertex count beyond the data as vertices anyway. At least: a binary element its scalars' sizes
+/// (a list its count's), an ASCII one two characters a property ("0 "). `head` is the file's
+/// start, which holds the whole header (end_header checked).
+void require_ply_counts_within_file(const std::string& path, const std::string& head, std::uintmax_t file_bytes) {
+  std::istringstream lines(head);
+  std::string line, format;
+  std::string element;
+  double count = 0.0, min_bytes = 0.0, needed = 0.0;
+  std::size_t header_bytes = 0;
+  auto close_element = [&] {
+    if (!element.empty()) needed += count * min_bytes;
+    element.clear();
+  };
+  while (std::getline(lines, line)) {
+    header_bytes += line.size() + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::istringstream words(line);
+    std::string word;
+    words >> word;
+    if (word == "format") {
+      words >> format;
+    } else if (word == "element") {
+      close_element();
+      words >> element >> count;
+      if (!words || !(count >= 0.0)) return;  // assimp says what is wrong with it
+      min_bytes = 0.0;
+    } else if (word == "property" && !element.empty()) {
+      std::string type;
+      words >> type;
+      const bool binary = format != "ascii";
+      if (type == "list") {
+        std::string count_type;
+        words >> count_type;
+        min_bytes += binary ? ply_type_size(count_type) : 2.0;
+      } else {
+        min_bytes += binary ? ply_type_size(type) : 2.0;
+      }
+    } else if (word == "end_header") {
+      break;
+    }
+  }
+  close_element();
+  const double after_header = static_cast<double>(file_bytes) - static_cast<double>(header_bytes);
+  // An ASCII file's last value needs no separator after it.
+  if (needed > after_header + 1.0)
+    throw MeshError(path, fmt::format("cannot read mesh: the PLY header's element counts need at least {:.0f} bytes of "
+                                      "data, and {:.0f} follow the header (a count beyond the data)",
+                                      needed, std::max(0.0, after_header)));
+}
+
 /// Throws unless `path` names a readable, non-empty file of a supported format.
 void require_readable_mesh_file(const std::string& path) {
   std::error_code ec;
@@ -182,6 +247,7 @@ void require_readable_mesh_file(const std::string& path) {
     head.resize(static_cast<std::size_t>(in.gcount()));
     if (head.rfind("ply", 0) == 0 && !has_line(head, "end_header"))
       throw MeshError(path, "cannot read mesh: the PLY header has no end_header line");
+    if (head.rfind("ply", 0) == 0) require_ply_counts_within_file(path, head, fs::file_size(path, ec));
   }
 }
 

@@ -441,6 +441,20 @@ TEST_CASE("load_mesh reports bad files with their path", "[geometry][mesh_io]") 
     path = write_text(dir, "empty_face.ply", ply_head + "0\n");
     expected_text = "face 1 names no vertex";
   }
+  SECTION("an ASCII PLY whose vertex count exceeds its data (assimp loaded it anyway)") {
+    path = write_text(dir, "short.ply",
+                      "ply\nformat ascii 1.0\nelement vertex 400\nproperty float x\nproperty float y\nproperty float z\n"
+                      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    expected_text = "the PLY header's element counts need at least 2402 bytes of data, and 26 follow the header";
+  }
+  SECTION("a binary PLY whose face count says a gigabyte (assimp allocated and zeroed it)") {
+    std::string bytes =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+        "element face 100000000\nproperty list uchar int vertex_indices\nend_header\n";
+    bytes += std::string(36 + 13, '\0');  // 3 vertices, one face's worth
+    path = write_text(dir, "huge.ply", bytes);
+    expected_text = "need at least 100000036 bytes of data, and 49 follow the header";
+  }
   SECTION("a PLY header without end_header (assimp read forever)") {
     path = write_text(dir, "endless.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n0 0 0\n");
     expected_text = "the PLY header has no end_header line";
