@@ -245,9 +245,11 @@ void require_readable_mesh_file(const std::string& path) {
     std::string head(1 << 20, '\0');
     in.read(head.data(), static_cast<std::streamsize>(head.size()));
     head.resize(static_cast<std::size_t>(in.gcount()));
-    if (head.rfind("ply", 0) == 0 && !has_line(head, "end_header"))
+    // Whatever its first line: assimp takes "pLy" for "ply", and read such a file without an
+    // end_header line forever too (the mesh fuzzer).
+    if (!has_line(head, "end_header"))
       throw MeshError(path, "cannot read mesh: the PLY header has no end_header line");
-    if (head.rfind("ply", 0) == 0) require_ply_counts_within_file(path, head, fs::file_size(path, ec));
+    require_ply_counts_within_file(path, head, fs::file_size(path, ec));
   }
 }
 
