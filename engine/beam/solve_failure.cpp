@@ -16,6 +16,7 @@ const char* failure_kind_name(SolveFailureKind kind) {
     case SolveFailureKind::dynamic_budget: return "dynamic_budget";
     case SolveFailureKind::creep: return "creep";
     case SolveFailureKind::implausible_state: return "implausible_state";
+    case SolveFailureKind::work_budget: return "work_budget";
   }
   return "none";
 }
@@ -55,6 +56,12 @@ std::string describe(const SolveFailure& f) {
       return fmt::format("the state converged at load factor {:.6g} is out of balance: the sum of its {} is {:.3g} "
                          "of its largest (limit {:.3g}): a force is miscounted, the state is refused",
                          f.load_factor, f.moment ? "moments" : "forces", f.imbalance, f.balance_limit);
+    case SolveFailureKind::work_budget:
+      return fmt::format(
+          "work budget spent at load factor {:.6g}: {} Newton iterations over every attempt (at most {}: the scene's "
+          "solver.newton_budget_per_step times its load steps, or newton_budget_min), so the solver cannot follow the load at a bounded "
+          "cost; the last attempt that failed: {}",
+          f.load_factor, f.newton_iterations, f.newton_budget, f.last_attempt.empty() ? "none" : f.last_attempt);
   }
   return {};
 }

@@ -17,10 +17,11 @@ enum class SolveFailureKind : int {
   creep,            ///< accepted steps each far below the nominal increment, for too long
   implausible_state,  ///< a converged state that no push could make: not finite, out of balance, or
                       ///< holding more energy than was put in
+  work_budget,        ///< the solve's Newton iterations (every attempt's) passed its budget
 };
 
 /// The last kind, for range checks and listings.
-inline constexpr SolveFailureKind kLastSolveFailureKind = SolveFailureKind::implausible_state;
+inline constexpr SolveFailureKind kLastSolveFailureKind = SolveFailureKind::work_budget;
 
 /// The kind's name in the output ("no_equilibrium"; "none" when the solve converged).
 const char* failure_kind_name(SolveFailureKind kind);
@@ -45,6 +46,8 @@ struct SolveFailure {
   double stored_energy_mJ = 0.0;   ///< ... held beyond the start's, N mm ...
   double input_work_mJ = 0.0;      ///< ... against the work put in ...
   double energy_limit = 0.0;       ///< ... times at most this
+  long long newton_iterations = 0; ///< work_budget: Newton iterations spent, every attempt's ...
+  long long newton_budget = 0;     ///< ... of at most this many
   std::string last_attempt;        ///< why the last Newton attempt failed (the iterate's words)
 
   bool failed() const { return kind != SolveFailureKind::none; }

@@ -18,6 +18,7 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     begin_attempt(s);                                // save the accepted state; pick the load (or the time step)
     advance_tool(s);                                 // predictor: the clamp moves, the implant with it
     const NewtonOutcome o = solve_equilibrium(s);    // Newton with contact: detect, linearise, Delassus, Coulomb
+    if (spend_work_budget(s, o) == Next::stop) break;  // the solve's Newton budget spent: fail, typed, not crawl
     if (!o.converged) {                              // undo: a shorter step, a dynamic episode, or the failure
       if (cut_step(s, o) == Next::stop) break;
       continue;

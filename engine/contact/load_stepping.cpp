@@ -95,6 +95,8 @@ LoadStepping::LoadStepping(const BeamModel& model, const LoadSpec& load_spec, co
       feed_speed_mm_s(solver_spec.duration_s > 0.0 ? load_spec.base_displacement_mm.norm() / solver_spec.duration_s : 0.0),
       settle_time_s(5.0 * solver_spec.damping_time_s),
       dynamic_step_budget(std::max(kMinDynamicStepBudget, kDynamicStepsPerLoadStep * load_spec.steps)),
+      newton_budget(std::max<long long>(solver_spec.newton_budget_min,
+                                        static_cast<long long>(solver_spec.newton_budget_per_step) * load_spec.steps)),
       // One linearisation a step carries its residual forward by design: only finiteness is checked.
       balance_limit(contact_spec.mode == "single_linearisation" ? std::numeric_limits<double>::infinity()
                                                                 : cisim::balance_limit(solver_spec.residual_tolerance)) {
@@ -217,6 +219,17 @@ StabilityLoss stability_loss(const LoadStepping& s, const StabilityCheck& sc, do
 }
 
 }  // namespace
+
+Next spend_work_budget(LoadStepping& s, const NewtonOutcome& o) {
+  s.result.newton_iterations_attempted += o.iterations;
+  if (s.result.newton_iterations_attempted <= s.newton_budget) return Next::proceed;
+  undo_step(s);
+  s.result.failure = SolveFailure{.kind = SolveFailureKind::work_budget, .load_factor = s.target,
+                                  .newton_iterations = s.result.newton_iterations_attempted,
+                                  .newton_budget = s.newton_budget,
+                                  .last_attempt = o.converged ? s.last_failure : o.reason};
+  return Next::stop;
+}
 
 Next cut_step(LoadStepping& s, const NewtonOutcome& o) {
   s.last_failure = o.reason;
@@ -431,6 +444,9 @@ Next check_progress(LoadStepping& s) {
 
 ContactStaticResult finish(LoadStepping& s) {
   s.result.converged = !s.result.failure.failed();
+  spdlog::debug("solve: {} Newton iterations over every attempt ({} per nominal load step; budget {})",
+                s.result.newton_iterations_attempted,
+                static_cast<double>(s.result.newton_iterations_attempted) * s.nominal_increment, s.newton_budget);
   s.result.final_state = s.ws.state();
   if (s.cw.membrane) {
     s.result.has_membrane = true;

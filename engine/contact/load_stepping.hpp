@@ -54,6 +54,7 @@ struct LoadStepping {
   double episode_end = -1.0;   ///< load factor where the last episode settled
   double settle_time_s;        ///< slow this long to count as settled
   int dynamic_step_budget;
+  long long newton_budget;     ///< Newton iterations the whole solve may spend (every attempt's)
   double balance_limit;        ///< an accepted state out of balance beyond this is refused (plausibility.hpp)
   double unstable_at = -1.0;   ///< while locating a loss of stability: the lowest unstable load factor found
   double overshoot_at = -1.0;  ///< while landing on the tool's force cap: the lowest load factor found past it
@@ -75,6 +76,9 @@ Next cut_step(LoadStepping& s, const NewtonOutcome& o);
 /// An unstable equilibrium is not kept: again without exact steps, bisect toward the loss, or
 /// record it and follow the fall dynamically.
 Next keep_stable(LoadStepping& s, const NewtonOutcome& o);
+/// Counts the attempt's Newton iterations; past the solve's budget, undoes it and ends the solve
+/// as failed (work_budget): a deterministic bound on a run's time, whatever its path.
+Next spend_work_budget(LoadStepping& s, const NewtonOutcome& o);
 /// A step whose tool force overshoots the load's cap by more than kToolForceCapTolerance is cut
 /// in half (retry), down to kCapBisections of the nominal increment: the run lands on its force
 /// limit instead of far past it.

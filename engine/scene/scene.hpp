@@ -73,6 +73,14 @@ struct SolverSpec {
                                       ///< below sqrt(residual_tolerance): the rounding floor
   int max_iterations = 30;            ///< Newton iterations per load step before a cut
   int max_step_cuts = 12;             ///< halvings of one load increment before giving up
+  /// Newton iterations a contact solve may spend over all its attempts (cut, dynamic or kept):
+  /// this many per nominal load step, and at least newton_budget_min; past it the run fails as
+  /// work_budget. A deterministic bound on a run's time (a clock is not: same inputs, same bits),
+  /// so that a jam the solver can only creep through ends with a reason instead of after hours.
+  /// Complete built-in insertions spend 5-20 a step, the built-in study's slowest stick-slip runs
+  /// more than 50 and fewer than 200 (README, [solver]).
+  int newton_budget_per_step = 200;
+  int newton_budget_min = 2000;
   /// Implicit dynamics (engine/beam/inertia.hpp) where the quasi-static solve finds no nearby
   /// equilibrium: a snap, a stick-slip release or a buckle is followed in time with the implant's
   /// mass, and the quasi-static steps return once the motion has settled.

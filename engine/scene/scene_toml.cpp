@@ -128,6 +128,8 @@ SolverSpec read_solver(const toml::table& table, const Source& src) {
   solver.increment_tolerance = f.number("increment_tolerance");
   solver.max_iterations = f.integer("max_iterations");
   solver.max_step_cuts = f.integer("max_step_cuts");
+  solver.newton_budget_per_step = f.integer("newton_budget_per_step");
+  solver.newton_budget_min = f.integer("newton_budget_min");
   solver.dynamics = f.boolean("dynamics");
   solver.stability_check = f.boolean("stability_check");
   if (solver.stability_check && !solver.dynamics) {
@@ -654,6 +656,8 @@ std::string to_toml(const BeamScene& scene) {
   out += fmt::format("increment_tolerance = {}\n", toml_float(scene.solver.increment_tolerance));
   out += fmt::format("max_iterations = {}\n", scene.solver.max_iterations);
   out += fmt::format("max_step_cuts = {}\n", scene.solver.max_step_cuts);
+  out += fmt::format("newton_budget_per_step = {}\n", scene.solver.newton_budget_per_step);
+  out += fmt::format("newton_budget_min = {}\n", scene.solver.newton_budget_min);
   out += fmt::format("dynamics = {}\n", scene.solver.dynamics ? "true" : "false");
   out += fmt::format("stability_check = {}\n", scene.solver.stability_check ? "true" : "false");
   out += fmt::format("time_step_s = {}\n", toml_float(scene.solver.time_step_s));

@@ -497,6 +497,29 @@ TEST_CASE("An insertion whose solve creeps is failed by kind, with its numbers i
         std::string::npos);
 }
 
+TEST_CASE("An insertion past its Newton budget is failed as work_budget with the count in the reason", "[cli][contact]") {
+  // The built-in insertion spends 516 Newton iterations on its 80 increments (6.5 a step): with
+  // a budget of 100 in all it stops where the 101st would be spent, keeps the last accepted
+  // state, and says so (the default budget, 200 a step and at least 2000, leaves it complete).
+  TempDir dir;
+  write_example_scene(dir, "budget.toml",
+                      {{"max_iterations", "30\nnewton_budget_per_step = 1\nnewton_budget_min = 100"}});
+  std::string log;
+  CHECK(run_command("run budget.toml -o budget.h5", dir, &log) == 3);
+  INFO(log);
+  const cisim::h5::Reader h5(dir.file("budget.h5"));
+  CHECK(h5.read_string_attribute("/insertion", "status") == "failed");
+  CHECK(h5.read_string_attribute("/solver", "failure_kind") == "work_budget");
+  const std::string reason = h5.read_string_attribute("/insertion", "reason");
+  CHECK_THAT(reason, Catch::Contains("work budget spent at load factor") &&
+                         Catch::Contains("Newton iterations over every attempt (at most 100"));
+  const auto depth = h5.read("/insertion/depth");
+  REQUIRE(!depth.empty());
+  CHECK(depth.back() > 0.5);   // it went some way: 100 iterations are 10-30 increments
+  CHECK(depth.back() < 19.0);  // ... not all of it
+  CHECK_THAT(h5.read_string_attribute("/", "scene"), Catch::Contains("newton_budget_per_step = 1"));
+}
+
 TEST_CASE("cisim run --png draws an insertion's final configuration, a scene without one is refused", "[cli][plots]") {
   if (!cisim::test::have_python_modules("matplotlib, h5py, numpy")) return;
   TempDir dir;

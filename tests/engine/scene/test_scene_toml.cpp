@@ -100,6 +100,8 @@ void check_identical(const BeamScene& a, const BeamScene& b) {
   CHECK(same_bits(a.solver.increment_tolerance, b.solver.increment_tolerance));
   CHECK(a.solver.max_iterations == b.solver.max_iterations);
   CHECK(a.solver.max_step_cuts == b.solver.max_step_cuts);
+  CHECK(a.solver.newton_budget_per_step == b.solver.newton_budget_per_step);
+  CHECK(a.solver.newton_budget_min == b.solver.newton_budget_min);
   CHECK(a.has_cochlea == b.has_cochlea);
   const CochleaSpec& x = a.cochlea;
   const CochleaSpec& y = b.cochlea;
@@ -202,6 +204,8 @@ steps = 3
 residual_tolerance = 3e-9
 max_iterations = 5
 max_step_cuts = 0
+newton_budget_per_step = 7
+newton_budget_min = 300
 )toml";
 
 /// A parametric [cochlea] with every key, some in other units; appended to minimal_scene, so
@@ -568,6 +572,8 @@ TEST_CASE("values out of range are refused", "[scene]") {
   check_error(error_of(minimal_scene + "[solver]\nmax_iterations = 0\n"), "solver.max_iterations", 9);
   check_error(error_of(minimal_scene + "[solver]\nmax_step_cuts = -1\n"), "solver.max_step_cuts", 9);
   CHECK_NOTHROW(parse_scene_text(minimal_scene + "[solver]\nmax_step_cuts = 0\n", "t"));
+  check_error(error_of(minimal_scene + "[solver]\nnewton_budget_per_step = 0\n"), "solver.newton_budget_per_step", 9);
+  check_error(error_of(minimal_scene + "[solver]\nnewton_budget_min = -5\n"), "solver.newton_budget_min", 9);
 }
 
 TEST_CASE("a degenerate base frame is refused", "[scene]") {

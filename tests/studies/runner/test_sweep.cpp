@@ -194,12 +194,14 @@ values = [8.0]
 TEST_CASE("a full disk stops a study with a clean error, and the same command continues to the same data",
           "[studies][sweep]") {
   // A file size limit (ulimit -f, with SIGXFSZ ignored) makes writes fail as a full disk does:
-  // EFBIG for ENOSPC. At 64 KB the study file's first snapshot fails; at 1 MB the journal's third
-  // run does. Before, HDF5's exit handler then crashed closing the file whose flush had failed.
+  // EFBIG for ENOSPC. At 64 KB the study file's first snapshot fails; at 768 KB the journal's third
+  // run does (1 MB before the work budget: the one-iteration runs then went on to 6000 time steps;
+  // now they stop after 4800 iterations, about 2430 increments, and their traces are shorter).
+  // Before, HDF5's exit handler then crashed closing the file whose flush had failed.
   TempDir dir;
   std::ofstream(dir.file("study.toml")) << kStudy;
   REQUIRE(cisim_in(dir, "sweep study.toml -o reference.h5 -j 1 -q") == 0);
-  for (const int limit_kb : {64, 1024}) {
+  for (const int limit_kb : {64, 768}) {
     const std::string out = fmt::format("full{}.h5", limit_kb);
     const std::string log = dir.file("full.log");
     const std::string cmd = fmt::format("cd '{}' && bash -c \"ulimit -f {}; trap '' XFSZ; exec '{}' sweep study.toml -o {} -j 1 -q\" > '{}' 2>&1",
@@ -217,7 +219,7 @@ TEST_CASE("a full disk stops a study with a clean error, and the same command co
     REQUIRE(std::filesystem::exists(dir.file(out + ".journal")));
     std::string resumed;
     REQUIRE(cisim_in(dir, "sweep study.toml -o " + out + " -j 2", &resumed) == 0);
-    if (limit_kb == 1024) CHECK_THAT(resumed, Catch::Contains("2 of 12 runs already done"));
+    if (limit_kb == 768) CHECK_THAT(resumed, Catch::Contains("2 of 12 runs already done"));
     require_same_data(dir.file("reference.h5"), dir.file(out));
   }
 }
@@ -261,7 +263,7 @@ TEST_CASE("failed runs are recorded with their reason and the study goes on", "[
   const auto iterations = r.read("/runs/params/solver.max_iterations");
   const auto kind = r.read_int("/runs/summary/failure_kind");
   const std::string kind_names = r.read_string_attribute("/runs/summary/failure_kind", "names");
-  CHECK(kind_names == "none,newton_failed,no_equilibrium,no_dynamic_step,dynamic_budget,creep,implausible_state");
+  CHECK(kind_names == "none,newton_failed,no_equilibrium,no_dynamic_step,dynamic_budget,creep,implausible_state,work_budget");
   REQUIRE(status.size() == 12u);
   REQUIRE(kind.size() == 12u);
   const int failed = 5;  // InsertionStatus::failed
@@ -275,12 +277,14 @@ TEST_CASE("failed runs are recorded with their reason and the study goes on", "[
       ++failures;
       // One Newton iteration per increment: no equilibrium, a push the solver cannot follow, or
       // (creep now goes on in time) no time step short enough.
+      // The work budget (code 7) counts every attempt's iterations, one each here.
       CHECK_THAT(reason[i], Catch::Contains("no equilibrium") || Catch::Contains("the solver cannot follow") ||
                                 Catch::Contains("no dynamic step"));
       // ... and its kind says which, as the words do: no_equilibrium, no_dynamic_step,
-      // dynamic_budget or creep (codes 2 to 5).
+      // dynamic_budget, creep (codes 2 to 5) or work_budget (7).
       CHECK(kind[i] >= 2);
-      CHECK(kind[i] <= 5);
+      CHECK((kind[i] <= 5 || kind[i] == 7));
+      if (kind[i] == 7) CHECK_THAT(reason[i], Catch::Contains("work budget spent"));
       if (kind[i] == 3) CHECK_THAT(reason[i], Catch::Contains("no dynamic step"));
       if (kind[i] == 5) CHECK_THAT(reason[i], Catch::Contains("creep at load factor"));
     }
