@@ -2,6 +2,7 @@
 // and no half-written output.
 #include "engine/geometry/mesh_io.hpp"
 #include "engine/geometry/parametric_cochlea.hpp"
+#include "engine/scene/scene.hpp"
 #include "studies/io/h5_file.hpp"
 #include "tests/support/cli_runner.hpp"
 #include "tests/support/python_modules.hpp"
@@ -518,6 +519,31 @@ TEST_CASE("An insertion past its Newton budget is failed as work_budget with the
   CHECK(depth.back() > 0.5);   // it went some way: 100 iterations are 10-30 increments
   CHECK(depth.back() < 19.0);  // ... not all of it
   CHECK_THAT(h5.read_string_attribute("/", "scene"), Catch::Contains("newton_budget_per_step = 1"));
+}
+
+TEST_CASE("Every scene and study shipped in studies/scenes is accepted as it stands", "[cli][scene]") {
+  // A shipped file that the reader refuses (a key renamed, a range tightened) fails here, not in
+  // a user's night. Scenes are parsed; studies are planned (cisim design reads their base scene).
+  // Those on SOFA's CT cochlea need ../shared: skipped without it, failed with CI=true.
+  if (!cisim::test::shared_data_file("beamadapter-cochlea/cochlea_wall.obj")) return;
+  TempDir dir;
+  int scenes = 0, studies = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(CISIM_SOURCE_DIR) + "/studies/scenes")) {
+    const std::string path = entry.path().string();
+    if (entry.path().extension() != ".toml") continue;
+    INFO(path);
+    if (path.size() > 11 && path.compare(path.size() - 11, 11, "_study.toml") == 0) {
+      std::string csv;
+      CHECK(run_command("design '" + path + "'", dir, &csv) == 0);
+      CHECK(csv.rfind("run_id,cell,repetition", 0) == 0);
+      ++studies;
+    } else {
+      CHECK_NOTHROW(cisim::parse_scene_file(path));
+      ++scenes;
+    }
+  }
+  CHECK(scenes >= 10);
+  CHECK(studies >= 7);
 }
 
 TEST_CASE("cisim run --png draws an insertion's final configuration, a scene without one is refused", "[cli][plots]") {
