@@ -77,7 +77,7 @@ struct SolverSpec {
   /// this many per nominal load step, and at least newton_budget_min; past it the run fails as
   /// work_budget. A deterministic bound on a run's time (a clock is not: same inputs, same bits),
   /// so that a jam the solver can only creep through ends with a reason instead of after hours.
-  /// Complete built-in insertions spend 5-20 a step, the built-in study's slowest stick-slip runs
+  /// Complete built-in insertions spend 3-20 a step, the built-in study's slowest stick-slip runs
   /// more than 50 and fewer than 200 (README, [solver]).
   int newton_budget_per_step = 200;
   int newton_budget_min = 2000;

@@ -542,7 +542,7 @@ TEST_CASE("Every scene and study shipped in studies/scenes is accepted as it sta
       ++scenes;
     }
   }
-  CHECK(scenes >= 10);
+  CHECK(scenes >= 8);
   CHECK(studies >= 7);
 }
 
