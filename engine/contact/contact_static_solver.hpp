@@ -120,6 +120,7 @@ struct ContactStaticResult {
   double dynamic_time_ms = 0.0;  ///< wall time spent in dynamic steps (accepted or not)
   int stability_checks = 0;    ///< equilibria whose stability was checked
   long long newton_iterations_attempted = 0;  ///< Newton iterations of every attempt, kept or undone
+  long long newton_budget = 0;  ///< ... of at most this many (SolverSpec's work budget)
   int force_cap_cuts = 0;      ///< steps halved because the tool's force overshot its cap (LoadSpec)
   int energy_checks = 0;       ///< accepted states whose energy was audited (plausibility.hpp)
   double max_energy_ratio = 0.0;  ///< the largest energy held (beyond the start's) over the work put in

@@ -444,6 +444,7 @@ Next check_progress(LoadStepping& s) {
 
 ContactStaticResult finish(LoadStepping& s) {
   s.result.converged = !s.result.failure.failed();
+  s.result.newton_budget = s.newton_budget;
   spdlog::debug("solve: {} Newton iterations over every attempt ({} per nominal load step; budget {})",
                 s.result.newton_iterations_attempted,
                 static_cast<double>(s.result.newton_iterations_attempted) * s.nominal_increment, s.newton_budget);

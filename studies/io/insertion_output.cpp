@@ -183,6 +183,9 @@ void write_summary(h5::Writer& out, const InsertionResult& r) {
   out.write_attribute("/insertion", "dynamic_episodes", static_cast<std::int64_t>(r.solve.dynamic_episodes));
   out.write_attribute("/insertion", "dynamic_time_ms", r.solve.dynamic_time_ms);
   out.write_attribute("/insertion", "stability_losses", static_cast<std::int64_t>(r.solve.stability_losses.size()));
+  // The work budget: every attempt's Newton iterations against what the run may spend.
+  out.write_attribute("/insertion", "newton_iterations", static_cast<std::int64_t>(r.solve.newton_iterations_attempted));
+  out.write_attribute("/insertion", "newton_budget", static_cast<std::int64_t>(r.solve.newton_budget));
 }
 
 }  // namespace

@@ -519,6 +519,10 @@ TEST_CASE("An insertion past its Newton budget is failed as work_budget with the
   CHECK(depth.back() > 0.5);   // it went some way: 100 iterations are 10-30 increments
   CHECK(depth.back() < 19.0);  // ... not all of it
   CHECK_THAT(h5.read_string_attribute("/", "scene"), Catch::Contains("newton_budget_per_step = 1"));
+  // The counts are in the file: the attempt that passed the budget is counted, then undone.
+  CHECK(h5.read_int64_attribute("/insertion", "newton_budget") == 100);
+  CHECK(h5.read_int64_attribute("/insertion", "newton_iterations") > 100);
+  CHECK(h5.read_int64_attribute("/insertion", "newton_iterations") <= 130);  // at most one attempt's 30 more
 }
 
 TEST_CASE("Every scene and study shipped in studies/scenes is accepted as it stands", "[cli][scene]") {
