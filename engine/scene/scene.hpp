@@ -78,9 +78,11 @@ struct SolverSpec {
   /// work_budget. A deterministic bound on a run's time (a clock is not: same inputs, same bits),
   /// so that a jam the solver can only creep through ends with a reason instead of after hours.
   /// Complete built-in insertions spend 3-20 a step, the built-in study's slowest stick-slip runs
-  /// more than 50 and fewer than 200 (README, [solver]).
+  /// more than 50 and fewer than 200 (README, [solver]). The floor is for coarse increments, whose
+  /// cost is the physics', not the increment's: the stress map's stick-slip runs at 0.7-1 mm
+  /// increments need 18,903-37,699 iterations to end by a physical rule (results/stability.md).
   int newton_budget_per_step = 200;
-  int newton_budget_min = 2000;
+  int newton_budget_min = 40000;
   /// Implicit dynamics (engine/beam/inertia.hpp) where the quasi-static solve finds no nearby
   /// equilibrium: a snap, a stick-slip release or a buckle is followed in time with the implant's
   /// mass, and the quasi-static steps return once the motion has settled.
