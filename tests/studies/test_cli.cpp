@@ -501,7 +501,7 @@ TEST_CASE("An insertion whose solve creeps is failed by kind, with its numbers i
 TEST_CASE("An insertion past its Newton budget is failed as work_budget with the count in the reason", "[cli][contact]") {
   // The built-in insertion spends 516 Newton iterations on its 80 increments (6.5 a step): with
   // a budget of 100 in all it stops where the 101st would be spent, keeps the last accepted
-  // state, and says so (the default budget, 200 a step and at least 2000, leaves it complete).
+  // state, and says so (the default budget, 200 a step and at least 40,000, leaves it complete).
   TempDir dir;
   write_example_scene(dir, "budget.toml",
                       {{"max_iterations", "30\nnewton_budget_per_step = 1\nnewton_budget_min = 100"}});
