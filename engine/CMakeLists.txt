@@ -17,6 +17,7 @@ add_library(cisim_engine
   contact/contact_delassus.cpp
   contact/contact_newton.cpp
   contact/contact_record.cpp
+  contact/contact_squeeze.cpp
   contact/contact_stability.cpp
   contact/energy_ledger.cpp
   contact/contact_static_solver.cpp

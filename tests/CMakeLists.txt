@@ -41,6 +41,7 @@ add_executable(cisim_tests
   engine/contact/test_collision_points.cpp
   engine/contact/test_contact_memory.cpp
   engine/contact/test_plausibility.cpp
+  engine/contact/test_contact_squeeze.cpp
   engine/contact/test_energy_ledger.cpp
   engine/contact/test_coulomb_pgs.cpp
   engine/contact/test_contact_static.cpp

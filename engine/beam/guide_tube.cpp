@@ -8,10 +8,12 @@
 namespace cisim {
 namespace {
 
-/// A held point of the centreline: weights of two neighbouring nodes (b = a + 1; wb = 0 for a node).
+/// A held point of the centreline: weights of two neighbouring nodes (b = a + 1; wb = 0 for a node),
+/// and the share of the full penalty it carries.
 struct HeldPoint {
   int a = 0;
   double wa = 1.0, wb = 0.0;
+  double share = 1.0;
 };
 
 Eigen::Vector3d position(const BeamWorkspace& ws, int i) { return {ws.x[i], ws.y[i], ws.z[i]}; }
@@ -30,6 +32,11 @@ Eigen::Matrix3d cross_matrix(const Eigen::Vector3d& v) {
 
 /// Calls `visit(point)` for every held point: the nodes from the clamp that are still inside the
 /// tube (axial coordinate from its end <= 0), then the point at its end on the crossing element.
+/// That point's share is xi, its distance along the element from the inner node: a node just
+/// inside the end is already held as a node, and at xi = 0 the point is that node again, so it
+/// must not count twice. With the share the penalty on a node passing the end is continuous (k on
+/// either side); with a share of 1 it fell from 2k to k as the node left, a jump in the residual
+/// that Newton could not step over.
 template <class Visit>
 void for_each_held_point(const GuideTube& guide, const BeamWorkspace& ws, Visit&& visit) {
   const int nodes = ws.element_count + 1;
@@ -40,7 +47,7 @@ void for_each_held_point(const GuideTube& guide, const BeamWorkspace& ws, Visit&
   if (last_inside < 0 || last_inside + 1 >= nodes) return;
   const double sa = axial(last_inside), sb = axial(last_inside + 1);  // sa <= 0 < sb
   const double xi = std::clamp(-sa / (sb - sa), 0.0, 1.0);
-  visit(HeldPoint{last_inside, 1.0 - xi, xi});
+  visit(HeldPoint{last_inside, 1.0 - xi, xi, xi});
 }
 
 /// The held point's offset from the axis and the lateral part of its tangent.
@@ -83,7 +90,7 @@ void add_guide_residual(const GuideTube& guide, BeamWorkspace& ws) {
     held_errors(guide, ws, p, offset, lateral);
     for (const auto& [node, w] : {std::pair{p.a, p.wa}, std::pair{p.a + 1, p.wb}}) {
       if (node == 0 || w == 0.0) continue;  // the clamp takes its share directly
-      held_gradient(guide, ws, node, w, offset, lateral, f, m);
+      held_gradient(guide, ws, node, p.share * w, offset, lateral, f, m);
       double* r = ws.residual.data() + 6 * (node - 1);
       for (int k = 0; k < 3; ++k) {
         r[k] += f[k];
@@ -98,7 +105,7 @@ double guide_energy_mJ(const GuideTube& guide, const BeamWorkspace& ws) {
   for_each_held_point(guide, ws, [&](const HeldPoint& p) {
     Eigen::Vector3d offset, lateral;
     held_errors(guide, ws, p, offset, lateral);
-    sum += 0.5 * (guide.lateral_stiffness_N_mm * offset.squaredNorm() + guide.angular_stiffness_N_mm * lateral.squaredNorm());
+    sum += 0.5 * p.share * (guide.lateral_stiffness_N_mm * offset.squaredNorm() + guide.angular_stiffness_N_mm * lateral.squaredNorm());
   });
   return sum;
 }
@@ -117,8 +124,9 @@ void add_guide_stiffness(const GuideTube& guide, BeamWorkspace& ws) {
       for (int t = 0; t < 2; ++t) {
         if (nodes[t] == 0 || w[t] == 0.0) continue;
         Block6 b = Block6::Zero();
-        b.topLeftCorner<3, 3>() = guide.lateral_stiffness_N_mm * w[s] * w[t] * lat;
-        b.bottomRightCorner<3, 3>() = -guide.angular_stiffness_N_mm * w[s] * w[t] * spin[s] * lat * spin[t];
+        const double ww = p.share * w[s] * w[t];
+        b.topLeftCorner<3, 3>() = guide.lateral_stiffness_N_mm * ww * lat;
+        b.bottomRightCorner<3, 3>() = -guide.angular_stiffness_N_mm * ww * spin[s] * lat * spin[t];
         const int rs = nodes[s] - 1, rt = nodes[t] - 1;
         if (rs == rt) K.diagonal[rs] += b;
         else if (rt == rs + 1) K.upper[rs] += b;
@@ -136,7 +144,7 @@ GuideReaction guide_reaction(const GuideTube& guide, const BeamWorkspace& ws, co
     held_errors(guide, ws, p, offset, lateral);
     for (const auto& [node, w] : {std::pair{p.a, p.wa}, std::pair{p.a + 1, p.wb}}) {
       if (node == 0 || w == 0.0) continue;
-      held_gradient(guide, ws, node, w, offset, lateral, f, m);
+      held_gradient(guide, ws, node, p.share * w, offset, lateral, f, m);
       out.force_N -= f;  // the guide pushes against the penalty's gradient
       out.moment_N_mm -= m + (position(ws, node) - about_mm).cross(f);
     }

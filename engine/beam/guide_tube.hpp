@@ -8,8 +8,8 @@
 /// contiguous run from the clamp) is held by a bilateral penalty: its offset from the axis and
 /// the lateral part of its tangent d1 are pulled to zero. The point of the centreline that is
 /// exactly at the guide's end (on the element that crosses it, interpolated linearly) is held the
-/// same way, so that a node leaving the tube is released gradually and the force history does not
-/// jump when it does. The tube has no clearance and no friction: axial motion is free, so the
+/// same way, with a share of the penalty equal to its fraction along that element, so that a node
+/// leaving the tube is released gradually and the force history does not jump when it does. The tube has no clearance and no friction: axial motion is free, so the
 /// insertion force is what the tool pushes with, and the guide's reaction is lateral force and
 /// bending moment only. The penalty is 1e3 times the stiffest element's axial stiffness over its
 /// length (and the same for bending over the length): a held node strays about 1e-6 mm per mN.

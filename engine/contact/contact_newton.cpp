@@ -380,6 +380,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
       out.contact_residual = exact_residual;
       out.contact_converged = true;
     }
+    release_point_squeezes(ctx, cw, out);  // the least of the forces that balance alike
     cw.memory.scatter(cw.force, k);
     std::fill(cw.contact_increment.begin(), cw.contact_increment.end(), 0.0);
     add_contact_forces(cw, k, +1.0, cw.contact_increment);

@@ -124,6 +124,10 @@ struct ContactStaticResult {
   int force_cap_cuts = 0;      ///< steps halved because the tool's force overshot its cap (LoadSpec)
   int energy_checks = 0;       ///< accepted states whose energy was audited (plausibility.hpp)
   double max_energy_ratio = 0.0;  ///< the largest energy held (beyond the start's) over the work put in
+  /// Newton iterates of the accepted steps at which a point's undetermined squeeze between walls
+  /// was removed (contact_squeeze.hpp), and the most normal force so removed at one point.
+  long long squeezes_released = 0;
+  double largest_squeeze_N = 0.0;
   std::vector<StabilityLoss> stability_losses;  ///< every loss of stability, in order
   bool has_membrane = false;          ///< the solve had a membrane to meet
   MembraneCounters membrane_counters; ///< its work, and the increments that needed none

@@ -142,6 +142,8 @@ struct NewtonOutcome {
   int contact_iterations = 0;
   bool contact_converged = true;
   double contact_residual = 0.0;
+  int squeezes_released = 0;        ///< points whose walls' undetermined squeeze was removed (contact_squeeze.hpp)
+  double largest_squeeze_N = 0.0;   ///< the most normal force so removed at one point
   std::string reason;
 };
 
@@ -196,6 +198,10 @@ Eigen::Vector3d membrane_point_displacement(const Contact& c, const std::vector<
 Eigen::Vector3d point_increment(const Contact& c, const std::vector<double>& d);
 /// A contact's force vector from its rows' forces.
 Eigen::Vector3d contact_force(const Contact& c, const double* lambda, int rows_per_contact);
+// contact_squeeze.cpp
+/// Keeps the least wall forces at every point pressed against two or more walls with one
+/// sticking (their sum, and so the nodes' forces, unchanged), and counts the points in `out`.
+void release_point_squeezes(const StepContext& ctx, ContactWorkspace& cw, NewtonOutcome& out);
 /// out += sign H^T lambda: the contact forces on the nodes.
 void add_contact_forces(const ContactWorkspace& cw, int rows_per_contact, double sign, std::vector<double>& out);
 

@@ -318,6 +318,8 @@ Next accept_step(LoadStepping& s, const NewtonOutcome& o) {
   rec.load_factor = s.load_factor;
   rec.newton_iterations = o.iterations;
   rec.stabilised_iterations = o.stabilised_iterations;
+  s.result.squeezes_released += o.squeezes_released;
+  s.result.largest_squeeze_N = std::max(s.result.largest_squeeze_N, o.largest_squeeze_N);
   rec.final_residual = o.residual;
   rec.cuts_before = s.cuts;
   rec.contact_iterations = o.contact_iterations;

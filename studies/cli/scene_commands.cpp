@@ -219,10 +219,15 @@ int run_insertion(const cisim::BeamScene& scene, const std::string& out, bool fr
           : std::string("; no membrane in the scene");
   const std::string summary = fmt::format(
       "{} at {:.3f} mm ({}); angular depth {:.1f} deg; peak insertion force {:.3f} mN, peak wall force {:.3f} mN{}; "
-      "{} increments ({} Newton iterations, every attempt's) in {:.1f} ms",
+      "{} increments ({} Newton iterations, every attempt's{}) in {:.1f} ms",
       cisim::status_name(result.status), result.decided_at_depth_mm, result.reason, result.angular_depth_deg,
       1e3 * result.peak_insertion_force_N, 1e3 * result.peak_wall_force_N, membrane_summary, result.increments.size(),
-      result.solve.newton_iterations_attempted, result.solve.solve_time_ms);
+      result.solve.newton_iterations_attempted,
+      result.solve.squeezes_released > 0
+          ? fmt::format("; {} of them removed a squeeze between walls, at most {:.3f} mN", result.solve.squeezes_released,
+                        1e3 * result.solve.largest_squeeze_N)
+          : std::string(),
+      result.solve.solve_time_ms);
   if (result.status == cisim::InsertionStatus::failed) {
     spdlog::error("{} (recorded in {})", summary, out);
     return kExitNotConverged;

@@ -147,6 +147,10 @@ void write_stability(h5::Writer& out, const ContactStaticResult& solve, double t
   out.write_attribute("/stability", "max_energy_ratio", solve.max_energy_ratio);
   // Steps halved to land on the force limit instead of past it.
   out.write_attribute("/stability", "force_cap_cuts", static_cast<std::int64_t>(solve.force_cap_cuts));
+  // Points whose walls' self-balanced squeeze was removed (contact_squeeze.hpp): iterates, and
+  // the most normal force removed at one point, mN.
+  out.write_attribute("/stability", "squeezes_released", static_cast<std::int64_t>(solve.squeezes_released));
+  out.write_attribute("/stability", "largest_squeeze_mN", 1e3 * solve.largest_squeeze_N);
   out.write_attribute("/stability", "losses", static_cast<std::int64_t>(solve.stability_losses.size()));
 }
 

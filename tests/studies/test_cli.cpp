@@ -250,21 +250,40 @@ max_step_cuts = 1
   CHECK(h5.read_string_attribute("/solver", "failure_kind") == "newton_failed");
 }
 
-TEST_CASE("A failed insertion reports the contact forces of its last accepted state", "[cli][contact]") {
-  // Run 337 of the built-in sensitivity study, with the entrance open as it was then: a squeeze
-  // between two walls that no time step resolves ("no dynamic step"). The failed attempts' forces
-  // are undone with their steps; the file reported them (2.5e11 mN in one such run's picture).
-  TempDir dir;
-  write_example_scene(dir, "squeeze.toml",
+namespace {
+
+/// Run 337 of the built-in sensitivity study, with the entrance open as it was then: the array
+/// wedged between two walls at 33 deg.
+void write_wedge_scene(const TempDir& dir, const std::string& name) {
+  write_example_scene(dir, name,
                       {{"youngs_modulus_MPa", "20.652839125311594"}, {"friction", "0.26289062499999999"},
                        {"angle_deg", "32.8125"}, {"azimuth_deg", "54.84375"}, {"target_depth_mm", "12.0"},
                        {"free_length_mm", "3.7734375"},
                        {"source", "\"parametric\"\nbasal_diameter_mm = 8.703125\nround_window_bone_mm = 0.0"}});
+}
+
+}  // namespace
+
+TEST_CASE("A failed insertion reports the contact forces of its last accepted state", "[cli][contact]") {
+  // The wedge below, on a work budget of 100 Newton iterations: it fails at 5.25 mm, pressed on
+  // the walls. The failed attempts' forces are undone with their steps; the file once reported
+  // them (2.5e11 mN in one such run's picture, when this scene failed by its squeeze).
+  TempDir dir;
+  write_wedge_scene(dir, "wedge.toml");
+  {
+    std::ifstream in(dir.file("wedge.toml"));
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t at = text.find("[solver]\n");
+    REQUIRE(at != std::string::npos);
+    text.insert(at + 9, "newton_budget_per_step = 1\nnewton_budget_min = 100\n");
+    std::ofstream(dir.file("budget.toml")) << text;
+  }
   std::string log;
-  CHECK(run_command("run squeeze.toml -o squeeze.h5", dir, &log) == 3);
+  CHECK(run_command("run budget.toml -o budget.h5", dir, &log) == 3);
   INFO(log);
   REQUIRE(log.find("failed at") != std::string::npos);
-  const cisim::h5::Reader h5(dir.file("squeeze.h5"));
+  const cisim::h5::Reader h5(dir.file("budget.h5"));
+  CHECK(h5.read_string_attribute("/solver", "failure_kind") == "work_budget");
   const std::vector<double> normal = h5.read("/contact/final_normal_force");
   const std::vector<int> surface = h5.read_int("/contact/final_surface");
   const std::vector<double> wall_history = h5.read("/insertion/wall_normal_force");
@@ -273,8 +292,30 @@ TEST_CASE("A failed insertion reports the contact forces of its last accepted st
   // The final contacts' wall forces (N) add up to the last accepted increment's wall force (mN).
   double wall_sum_mN = 0.0;
   for (std::size_t i = 0; i < normal.size(); ++i) wall_sum_mN += surface[i] == 0 ? 1e3 * normal[i] : 0.0;
+  CHECK(wall_sum_mN > 0.0);
   CHECK(wall_sum_mN == Approx(wall_history.back()).epsilon(1e-9));
-  CHECK(wall_sum_mN < 1e4);  // the wedge's squeeze (2.75 N), not a failed iterate's forces
+  CHECK(wall_sum_mN < 1e3);  // an accepted state's, not a failed iterate's
+}
+
+TEST_CASE("A wedged array's squeeze between two walls is released and the run ends at the force limit", "[cli][contact]") {
+  // The same wedge failed as "no dynamic step" while each contact solve returned one of the many
+  // squeezes the rigid section allows (2.75 N on the walls under a 100 mN push in its last
+  // accepted state). With the least squeeze kept (contact_squeeze.hpp) it is blocked at the
+  // force limit, 6.98 mm, with 247 mN on the walls: 2.5 times the push, as a capstan of 81 deg
+  // and the wedge at the tip explain.
+  TempDir dir;
+  write_wedge_scene(dir, "wedge.toml");
+  std::string log;
+  REQUIRE(run_command("run wedge.toml -o wedge.h5", dir, &log) == 0);
+  INFO(log);
+  CHECK(log.find("removed a squeeze between walls") != std::string::npos);
+  const cisim::h5::Reader h5(dir.file("wedge.h5"));
+  CHECK(h5.read_string_attribute("/insertion", "status") == "blocked");
+  CHECK(h5.read_int64_attribute("/stability", "squeezes_released") > 0);
+  const double push_mN = h5.read_double_attribute("/insertion", "peak_insertion_force_mN");
+  const double wall_mN = h5.read_double_attribute("/insertion", "peak_wall_force_mN");
+  CHECK(push_mN > 99.0);
+  CHECK(wall_mN < 5.0 * push_mN);
 }
 
 TEST_CASE("cisim geometry exports the built-in cochlea's wall and membrane", "[cli][geometry]") {

@@ -194,9 +194,11 @@ values = [8.0]
 TEST_CASE("a full disk stops a study with a clean error, and the same command continues to the same data",
           "[studies][sweep]") {
   // A file size limit (ulimit -f, with SIGXFSZ ignored) makes writes fail as a full disk does:
-  // EFBIG for ENOSPC. At 64 KB the study file's first snapshot fails; at 768 KB the journal's third
-  // run does (1 MB before the work budget: the one-iteration runs then went on to 6000 time steps;
-  // now they stop after 4800 iterations, about 2430 increments, and their traces are shorter).
+  // EFBIG for ENOSPC. At 64 KB the study file's first snapshot fails; at 768 KB one of the
+  // journal's first runs does (1 MB before the work budget: the one-iteration runs then went on to
+  // 6000 time steps; with the budget they stopped after 4800 iterations, and the third run failed;
+  // since the guide tube's penalty is continuous they spend 6000 time steps again, and the second
+  // fails).
   // Before, HDF5's exit handler then crashed closing the file whose flush had failed.
   TempDir dir;
   std::ofstream(dir.file("study.toml")) << kStudy;
@@ -219,7 +221,16 @@ TEST_CASE("a full disk stops a study with a clean error, and the same command co
     REQUIRE(std::filesystem::exists(dir.file(out + ".journal")));
     std::string resumed;
     REQUIRE(cisim_in(dir, "sweep study.toml -o " + out + " -j 2", &resumed) == 0);
-    if (limit_kb == 768) CHECK_THAT(resumed, Catch::Contains("2 of 12 runs already done"));
+    // Some runs were journaled before the limit, not all (how many depends on their traces' length:
+    // 2 before the guide tube's penalty was made continuous, 1 since).
+    if (limit_kb == 768) {
+      const std::size_t at = resumed.find(" of 12 runs already done");
+      REQUIRE(at != std::string::npos);
+      const std::size_t from = resumed.find_last_not_of("0123456789", at - 1) + 1;
+      const int done = std::stoi(resumed.substr(from, at - from));
+      CHECK(done >= 1);
+      CHECK(done < 12);
+    }
     require_same_data(dir.file("reference.h5"), dir.file(out));
   }
 }
@@ -277,15 +288,18 @@ TEST_CASE("failed runs are recorded with their reason and the study goes on", "[
       ++failures;
       // One Newton iteration per increment: no equilibrium, a push the solver cannot follow, or
       // (creep now goes on in time) no time step short enough.
-      // The work budget (code 7) counts every attempt's iterations, one each here.
+      // The work budget (code 7) counts every attempt's iterations, one each here. The dynamic
+      // budget (code 4): 6000 time steps spent (since the guide tube's penalty was made
+      // continuous these runs reach it before the work budget).
       CHECK_THAT(reason[i], Catch::Contains("no equilibrium") || Catch::Contains("the solver cannot follow") ||
-                                Catch::Contains("no dynamic step"));
+                                Catch::Contains("no dynamic step") || Catch::Contains("time steps this small"));
       // ... and its kind says which, as the words do: no_equilibrium, no_dynamic_step,
       // dynamic_budget, creep (codes 2 to 5) or work_budget (7).
       CHECK(kind[i] >= 2);
       CHECK((kind[i] <= 5 || kind[i] == 7));
       if (kind[i] == 7) CHECK_THAT(reason[i], Catch::Contains("work budget spent"));
       if (kind[i] == 3) CHECK_THAT(reason[i], Catch::Contains("no dynamic step"));
+      if (kind[i] == 4) CHECK_THAT(reason[i], Catch::Contains("time steps this small"));
       if (kind[i] == 5) CHECK_THAT(reason[i], Catch::Contains("creep at load factor"));
     }
   }
@@ -403,8 +417,14 @@ TEST_CASE("a study's failed runs are drawn one picture a run, each repeated to t
 /// (a step past it by more than 2 % is halved): of the 18 runs the two it blocked past that moved,
 /// 0 deg mu 0.45 from 103.31 to 101.50 mN at 17.195 mm (17.250) and 20 deg mu 0.6 from 102.55 to
 /// 100.50 mN at 15.250 mm (15.266); the other 16 runs' summaries kept every bit, every status stayed
-/// (0xa12273985508aafb before). Update it only on purpose, saying why.
-constexpr std::uint64_t kBuiltinSliceHash = 0x5364a30028390f93ull;
+/// (0xa12273985508aafb before). Then (0x5364a30028390f93 before) the guide tube's penalty made
+/// continuous (a node passing the tube's end was held twice) and the least squeeze kept at points
+/// between two walls (contact_squeeze.hpp), on a new machine (AMD family 26, AVX-512): every
+/// status stayed; the 12 runs that reach the cochlea moved, peak push by at most 1.5 % (run 7:
+/// 25.68 to 25.28 mN), peak wall force by at most 5.5 % (run 9, stick-slip at 20 deg: 309.2 to
+/// 292.1 mN), the blocked runs' depths by at most 0.16 mm (run 5: 15.25 to 15.41 mm);
+/// results/stability.md, "The guide tube's penalty". Update it only on purpose, saying why.
+constexpr std::uint64_t kBuiltinSliceHash = 0x0e2a840cdae04536ull;
 
 TEST_CASE("every run of the built-in study ends by a physical rule, none failed", "[studies][sweep][builtin]") {
   // Issue 15: "Every run of the built-in study either completes or ends by a physical rule", and
