@@ -15,7 +15,7 @@ endfunction()
 # The study runner's tests alone (the journal, the sweep and its threads, shards): what the
 # ThreadSanitizer build runs (the tsan preset, README "Sanitizers").
 if(CISIM_RUNNER_TESTS)
-  add_executable(cisim_runner_tests studies/runner/test_journal.cpp studies/runner/test_sweep.cpp
+  add_executable(cisim_runner_tests studies/runner/test_journal.cpp studies/runner/test_sweep.cpp studies/runner/test_run_context.cpp
                                     studies/runner/test_study_merge.cpp)
   cisim_test_executable(cisim_runner_tests)
   catch_discover_tests(cisim_runner_tests EXTRA_ARGS --warn NoTests)
@@ -64,6 +64,7 @@ add_executable(cisim_tests
   studies/design/test_scene_patch.cpp
   studies/runner/test_journal.cpp
   studies/runner/test_sweep.cpp
+  studies/runner/test_run_context.cpp
   studies/runner/test_study_merge.cpp
   studies/stats/test_statistics.cpp
 )

@@ -30,17 +30,37 @@ std::shared_ptr<const CachedGeometry> StudyRunContext::geometry(const BeamScene&
   const std::string key =
       cochlea_to_toml(scene.cochlea) + (has_membrane(scene) ? membrane_to_toml(scene.membrane) : std::string());
   const std::lock_guard lock(mutex_);
-  auto& slot = geometries_[key];
-  if (!slot) {
-    slot = std::make_shared<CachedGeometry>();
+  Slot& slot = geometries_[key];
+  slot.last_use = ++uses_;
+  if (!slot.geometry) {
+    slot.geometry = std::make_shared<CachedGeometry>();
+    ++built_;
     try {
-      slot->scene.emplace(build_scene_geometry(scene));
+      slot.geometry->scene.emplace(build_scene_geometry(scene));
     } catch (const GeometryError& e) {
-      slot->error = fmt::format("the {} could not be built: {}",
-                                e.part() == GeometryPart::membrane ? "membrane" : "cochlea", e.what());
+      slot.geometry->error = fmt::format("the {} could not be built: {}",
+                                         e.part() == GeometryPart::membrane ? "membrane" : "cochlea", e.what());
+    }
+    // Bounded: the least recently used goes (its runs keep their reference). Which one goes does
+    // not change any result, only whether a later run rebuilds it.
+    while (geometries_.size() > kGeometryCacheSize) {
+      auto oldest = geometries_.begin();
+      for (auto it = geometries_.begin(); it != geometries_.end(); ++it)
+        if (it->second.last_use < oldest->second.last_use) oldest = it;
+      geometries_.erase(oldest);
     }
   }
-  return slot;
+  return slot.geometry;
+}
+
+long long StudyRunContext::geometries_built() const {
+  const std::lock_guard lock(mutex_);
+  return built_;
+}
+
+std::size_t StudyRunContext::geometries_kept() const {
+  const std::lock_guard lock(mutex_);
+  return geometries_.size();
 }
 
 RunRecord StudyRunContext::run(const RunPlan& plan) {
