@@ -175,50 +175,95 @@ int ply_type_size(std::string_view type) {
   return 0;
 }
 
-/// Throws when a PLY header's element counts need more bytes than the file has after the header.
-/// assimp allocates what the counts say (zeroed: a gigabyte for a count of 10^8) and reads a
-/// vertex count beyond the data as vertices anyway. At least: a binary element its scalars' sizes
-/// (a list its count's), an ASCII one two characters a property ("0 "). `head` is the file's
-/// start, which holds the whole header (end_header checked).
-void require_ply_counts_within_file(const std::string& path, const std::string& head, std::uintmax_t file_bytes) {
+/// Whether `type` is one of PLY's scalar type names.
+bool is_ply_type(std::string_view type) { return ply_type_size(type) > 0; }
+
+/// Throws unless a PLY header keeps to the format's grammar and its element counts fit the file.
+/// The grammar (Turk's PLY, which every writer follows): "ply", a format line, then comment,
+/// obj_info, element and property lines, each with the words it needs, up to end_header. assimp
+/// reads some headers outside it forever (seeking to and fro over lines that are none of these: the
+/// mesh fuzzer), so they are refused here, naming the line. The counts: assimp allocates what they
+/// say (zeroed: a gigabyte for a count of 10^8), reads a vertex count beyond the data as vertices
+/// anyway, and loops over an element without properties as many times as its count says (3.3e18
+/// for one the fuzzer wrote). So at least: a binary element its scalars' sizes (a list its
+/// count's), an ASCII one two characters a property ("0 "), any element one byte. `head` is the
+/// file's start, which holds the whole header (end_header checked).
+void require_valid_ply_header(const std::string& path, const std::string& head, std::uintmax_t file_bytes) {
   std::istringstream lines(head);
   std::string line, format;
   std::string element;
   double count = 0.0, min_bytes = 0.0, needed = 0.0;
   std::size_t header_bytes = 0;
+  int line_number = 0, elements = 0;
+  const auto refuse = [&](std::string_view why) {
+    throw MeshError(path, fmt::format("cannot read mesh: line {} of the PLY header {}", line_number, why));
+  };
   auto close_element = [&] {
-    if (!element.empty()) needed += count * min_bytes;
+    if (!element.empty()) needed += count * std::max(min_bytes, 1.0);
     element.clear();
   };
   while (std::getline(lines, line)) {
+    ++line_number;
     header_bytes += line.size() + 1;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream words(line);
     std::string word;
     words >> word;
-    if (word == "format") {
-      words >> format;
+    // Comments may hold any text (UTF-8 names); every other line is plain ASCII words.
+    if (word == "comment" || word == "obj_info") continue;
+    if (std::any_of(line.begin(), line.end(), [](char c) {
+          const auto byte = static_cast<unsigned char>(c);
+          return byte >= 0x7f || (byte < 0x20 && c != '\t');
+        }))
+      refuse("has a byte that is not printable ASCII outside a comment");
+    std::string extra;
+    if (line_number == 1) {
+      if (word != "ply" || words >> extra) refuse("is not 'ply' (the first line of a PLY file)");
+    } else if (word == "format") {
+      std::string version;
+      words >> format >> version;
+      if (line_number != 2 || (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian") ||
+          version.empty() || version.find_first_not_of("0123456789.") != std::string::npos || words >> extra)
+        refuse("is not the second line's 'format ascii|binary_little_endian|binary_big_endian <version>'");
+    } else if (line_number == 2) {
+      refuse("is not a format line ('format ascii|binary_little_endian|binary_big_endian <version>')");
     } else if (word == "element") {
       close_element();
-      words >> element >> count;
-      if (!words || !(count >= 0.0)) return;  // assimp says what is wrong with it
+      std::string count_text;
+      words >> element >> count_text;
+      const bool whole = !count_text.empty() && count_text.size() <= 20 &&
+                         count_text.find_first_not_of("0123456789") == std::string::npos;
+      if (element.empty() || !whole || words >> extra)
+        refuse("is not an element line with a name and a whole, non-negative count ('element <name> <count>')");
+      count = std::stod(count_text);
       min_bytes = 0.0;
-    } else if (word == "property" && !element.empty()) {
-      std::string type;
+      ++elements;
+    } else if (word == "property") {
+      if (element.empty()) refuse("is a property before any element line");
+      std::string type, name;
       words >> type;
       const bool binary = format != "ascii";
       if (type == "list") {
-        std::string count_type;
-        words >> count_type;
+        std::string count_type, item_type;
+        words >> count_type >> item_type >> name;
+        if (!is_ply_type(count_type) || !is_ply_type(item_type) || name.empty() || words >> extra)
+          refuse("is not a list property ('property list <count type> <item type> <name>', types such as uchar, int)");
         min_bytes += binary ? ply_type_size(count_type) : 2.0;
       } else {
+        words >> name;
+        if (!is_ply_type(type) || name.empty() || words >> extra)
+          refuse("is not a property line ('property <type> <name>', a type such as float, double, int, uchar)");
         min_bytes += binary ? ply_type_size(type) : 2.0;
       }
     } else if (word == "end_header") {
+      if (words >> extra) refuse("has words after end_header");
       break;
+    } else {
+      refuse("is none of format, comment, obj_info, element, property and end_header");
     }
   }
   close_element();
+  if (elements == 0) refuse("ends the header with no element line");
   const double after_header = static_cast<double>(file_bytes) - static_cast<double>(header_bytes);
   // An ASCII file's last value needs no separator after it.
   if (needed > after_header + 1.0)
@@ -249,7 +294,7 @@ void require_readable_mesh_file(const std::string& path) {
     // end_header line forever too (the mesh fuzzer).
     if (!has_line(head, "end_header"))
       throw MeshError(path, "cannot read mesh: the PLY header has no end_header line");
-    require_ply_counts_within_file(path, head, fs::file_size(path, ec));
+    require_valid_ply_header(path, head, fs::file_size(path, ec));
   }
 }
 

@@ -459,6 +459,31 @@ TEST_CASE("load_mesh reports bad files with their path", "[geometry][mesh_io]") 
     path = write_text(dir, "endless.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\n0 0 0\n");
     expected_text = "the PLY header has no end_header line";
   }
+  // The mesh fuzzer's hangs of 2026-12-21 (tests/fuzz/regressions/mesh/ply_*), made readable.
+  SECTION("a PLY header line that is no PLY keyword (assimp seeked to and fro over the file forever)") {
+    path = write_text(dir, "keyword.ply",
+                      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                      "property float z\nend_headerader\nelement face 1\nproperty list uchar int vertex_indices\n"
+                      "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    expected_text = "line 7 of the PLY header is none of format, comment, obj_info, element, property and end_header";
+  }
+  SECTION("an element without properties counted 3.3e18 times (assimp looped over it)") {
+    path = write_text(dir, "bare.ply", ply_head.substr(0, ply_head.find("element face")) +
+                                          "element pad 3333333366666666668\n" + ply_head.substr(ply_head.find("element face")));
+    expected_text = "the PLY header's element counts need at least 33333333666666";  // 3.3e18 as a double
+  }
+  SECTION("an element count that is no whole number") {
+    path = write_text(dir, "count.ply", "ply\nformat ascii 1.0\nelement vertex 3.5\nproperty float x\nend_header\n0\n");
+    expected_text = "line 3 of the PLY header is not an element line with a name and a whole, non-negative count";
+  }
+  SECTION("a NUL inside a header keyword") {
+    path = write_text(dir, "nul.ply", std::string("ply\nformat ascii 1.0\nelem") + '\0' + "ent vertex 3\nend_header\n");
+    expected_text = "line 3 of the PLY header has a byte that is not printable ASCII outside a comment";
+  }
+  SECTION("a property of an unknown type") {
+    path = write_text(dir, "type.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty floa x\nend_header\n0\n");
+    expected_text = "line 4 of the PLY header is not a property line";
+  }
   INFO("path " << path);
   try {
     cisim::load_mesh(path);
