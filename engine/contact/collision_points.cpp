@@ -35,6 +35,7 @@ CollisionPoints sample_collision_points(const BeamModel& model, double spacing_i
 void ProximityCache::reset(int points) {
   queried_at_mm.assign(points, Eigen::Vector3d::Zero());
   clearance_mm.assign(points, -std::numeric_limits<double>::infinity());
+  clearance_normal.assign(points, Eigen::Vector3d::Zero());
   if (seen_distance_mm.size() != static_cast<std::size_t>(points)) {
     seen_distance_mm.assign(points, std::numeric_limits<double>::quiet_NaN());
     seen_at_mm.assign(points, Eigen::Vector3d::Zero());
@@ -140,6 +141,10 @@ void detect_contacts(const CollisionPoints& points, std::span<const Eigen::Vecto
     // decides the contact set. The skip bound also takes off the largest deflection, in case the
     // membrane has come nearer somewhere (a plate can lift beside a load).
     cache.clearance_mm[k] = hit.found ? distance_mm - r - reach_mm : margin_mm + skin_mm;
+    cache.clearance_normal[k] = !hit.found ? Eigen::Vector3d::Zero()
+                                : unsigned_side && hit.distance_mm > 0.0
+                                    ? Eigen::Vector3d((p - hit.point_mm) / hit.distance_mm)
+                                    : hit.contact_normal;
     if (!hit.found || distance_mm - r >= margin_mm) continue;
     // A centreline behind the membrane by more than it has deflected did not get there through
     // it (it came round, outside the lumen): the membrane is one-sided, so no contact.

@@ -55,6 +55,9 @@ struct Contact {
 struct ProximityCache {
   std::vector<Eigen::Vector3d> queried_at_mm;  ///< centreline position at the last query
   std::vector<double> clearance_mm;            ///< lower bound of (distance - radius) there
+  /// Unit direction from the closest wall point to the point at that query (zero: none found
+  /// within the search, or not queried since the last reset): which way the clearance lies.
+  std::vector<Eigen::Vector3d> clearance_normal;
   /// The side each point was last seen on: its centreline's signed distance to the wall there
   /// (NaN: not seen yet) and where it was. A reset keeps them: a side is a fact about a place.
   std::vector<double> seen_distance_mm;

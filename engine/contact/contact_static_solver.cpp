@@ -25,7 +25,9 @@ ContactStaticResult solve_contact_static(const BeamModel& model, const LoadSpec&
     }
     if (keep_stable(s, o) == Next::retry) continue;  // unstable: bisect toward the loss, or follow the fall
     if (land_on_force_cap(s) == Next::retry) continue;  // past the tool's force limit: a shorter step
-    if (accept_step(s, o) == Next::stop) break;      // record the state (if plausible), its forces, velocities
+    const Next kept = accept_step(s, o);             // record the state (if plausible), its forces, velocities
+    if (kept == Next::stop) break;                   // implausible: the solve fails, typed
+    if (kept == Next::retry) continue;               // more energy than the work in: the step at half its length
     choose_next_increment(s, o);                     // grow, close in on a stability loss, or settle back
     if (!report(s, observer)) break;                 // the caller's rules: an insertion's outcome
     if (check_progress(s) == Next::stop) break;      // creep or the dynamic budget: go dynamic, or fail

@@ -122,6 +122,15 @@ struct ContactStaticResult {
   long long newton_iterations_attempted = 0;  ///< Newton iterations of every attempt, kept or undone
   long long newton_budget = 0;  ///< ... of at most this many (SolverSpec's work budget)
   int force_cap_cuts = 0;      ///< steps halved because the tool's force overshot its cap (LoadSpec)
+  /// Quasi-static steps shortened so that the predictor carries no point through a wall it has
+  /// seen ahead (load_stepping.cpp, wall_safe_move_mm).
+  int steps_shortened_before_walls = 0;
+  /// Proximity queries of the start, before any step (which the steps' records do not count): one
+  /// per collision point and surface, for the first step's shortening.
+  long long start_queries = 0;
+  /// Equilibrium steps halved because their state held more energy than the ledger's work in
+  /// (load_stepping.cpp, accept_step: the ledger's error is the step's length times its change of force).
+  int energy_cuts = 0;
   int energy_checks = 0;       ///< accepted states whose energy was audited (plausibility.hpp)
   double max_energy_ratio = 0.0;  ///< the largest energy held (beyond the start's) over the work put in
   /// Newton iterates of the accepted steps at which a point's undetermined squeeze between walls

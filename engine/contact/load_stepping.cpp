@@ -49,8 +49,38 @@ constexpr double kStabilityBisections = 1024.0;
 /// (0.24 um at the built-in 0.25 mm): a stiff array jammed at 60 deg, mu 1.5 still rose 380 mN in
 /// a 64th (4 um) of it.
 constexpr double kCapBisections = 1024.0;
+/// An equilibrium step whose state holds more energy than the ledger says was put in is halved
+/// down to this fraction of the nominal increment before the state is refused (accept_step).
+constexpr double kEnergyBisections = 64.0;
 /// The state is pushed along the falling mode by this fraction of the implant's length.
 constexpr double kModePush = 1e-3;
+
+/// A point whose wall lies ahead may close on it this step by at most this fraction of its
+/// radius beyond the gap it had: its centre then stays outside the wall, on the side it came
+/// from, so the closest feature found after the move is still the wall it met.
+constexpr double kRadiusFractionPastWall = 0.9;
+
+/// The longest rigid move of the tool, along `direction`, after which no collision point free of
+/// the walls (gap above `touching_mm`) has gone past the wall it last found closest: its gap to
+/// that wall, less the move's part along the wall's normal, stays above -kRadiusFractionPastWall
+/// of its radius. A longer predictor step carries a tip that stood 0.05 mm before a wall into it,
+/// by 0.4 mm at the CT cochlea's 0.58 mm step, where the closest feature is another facet with
+/// the point on its free side: the tip has tunnelled through and a state no push could make
+/// follows (the 1024-run CT stress map's implausible energies). Points pressing a wall are the
+/// contact solve's: they keep their planes (ContactMemory) and their side (ProximityCache).
+double wall_safe_move_mm(const CollisionPoints& points, std::span<const Eigen::Vector3d> at_mm,
+                         const ProximityCache& cache, const Eigen::Vector3d& direction, double touching_mm) {
+  double longest_mm = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < points.count(); ++k) {
+    const Eigen::Vector3d& n = cache.clearance_normal[k];
+    const double approach = -n.dot(direction);  // how fast the move closes on that wall, per mm
+    if (approach < 1e-3) continue;              // none found, or the move runs along or away from it
+    const double gap_mm = cache.clearance_mm[k] - (at_mm[k] - cache.queried_at_mm[k]).norm();
+    if (gap_mm <= touching_mm) continue;
+    longest_mm = std::min(longest_mm, (gap_mm + kRadiusFractionPastWall * points.radius_mm[k]) / approach);
+  }
+  return longest_mm;
+}
 
 /// The pressing contacts' forces of the state just accepted, into `out` (its capacity reused).
 void keep_contact_forces(const StepContext& ctx, const ContactWorkspace& cw, double friction,
@@ -125,17 +155,45 @@ LoadStepping::LoadStepping(const BeamModel& model, const LoadSpec& load_spec, co
   ctx.step_limit_mm = contact_spec.margin_mm > 0.0 ? contact_spec.margin_mm : radius_min;
   result.collision_points = cw.points.count();
   collision_point_positions(cw.points, ws.x.data(), ws.y.data(), ws.z.data(), cw.step_start_mm);
+  // The walls around the start, for the first step's predictor (shorten_before_walls): a thick
+  // array set down 0.06 mm before a wall at the CT map's run 349 went 0.41 mm into it in one step.
+  detect_contacts(cw.points, cw.step_start_mm, wall, contact_spec.margin_mm, ctx.skin_mm, cw.cache, cw.wall_detected);
+  if (cw.membrane)
+    detect_contacts(cw.points, cw.step_start_mm, cw.membrane->index, contact_spec.margin_mm, ctx.skin_mm,
+                    cw.membrane_cache, cw.membrane_detected, ContactSurface::membrane, 0.0);
+  result.start_queries = cw.cache.queries_made + cw.membrane_cache.queries_made;
   evaluate_elements(model, ws, false);  // the start's energy and clamp force, for the energy audit
   start_ledger(ledger, ctx, ws);
   // Energies below a millionth of the force scale's over the implant's length are round-off.
   energy_floor_mJ = 1e-6 * ctx.force_scale_N * model.length_mm;
 }
 
+namespace {
+
+/// Shortens the quasi-static step's target so that its rigid predictor carries no point through a
+/// wall it has seen ahead (wall_safe_move_mm; the membrane too), and counts it.
+void shorten_before_walls(LoadStepping& s) {
+  const double move_mm = (s.target - s.load_factor) * s.load.base_displacement_mm.norm();
+  if (!(move_mm > 0.0)) return;
+  const Eigen::Vector3d direction = s.load.base_displacement_mm.normalized();
+  const double touching_mm = s.ctx.spec.penetration_tolerance_mm;
+  double safe_mm = wall_safe_move_mm(s.cw.points, s.cw.step_start_mm, s.cw.cache, direction, touching_mm);
+  if (s.cw.membrane)
+    safe_mm = std::min(safe_mm, wall_safe_move_mm(s.cw.points, s.cw.step_start_mm, s.cw.membrane_cache, direction,
+                                                  touching_mm));
+  if (safe_mm >= move_mm) return;
+  s.target = s.load_factor + (s.target - s.load_factor) * safe_mm / move_mm;
+  ++s.result.steps_shortened_before_walls;
+}
+
+}  // namespace
+
 void begin_attempt(LoadStepping& s) {
   s.attempt_start = std::chrono::steady_clock::now();
   if (s.dynamic) s.increment = s.time_step.h_s / s.solver.duration_s;  // the tool moves on in time
   s.target = s.load_factor + s.increment;
   if (s.target > 1.0 - 1e-12) s.target = 1.0;
+  if (!s.dynamic) shorten_before_walls(s);  // no point carried through a wall it has seen ahead
   s.ws.save();
   s.cw.memory.copy_to(s.cw.saved_memory);
   s.cw.memory.start_step();
@@ -312,6 +370,9 @@ Next land_on_force_cap(LoadStepping& s) {
 }
 
 Next accept_step(LoadStepping& s, const NewtonOutcome& o) {
+  const double from = s.load_factor;
+  const long long squeezes_before = s.result.squeezes_released;  // restored if the step is retried
+  const double largest_squeeze_before_N = s.result.largest_squeeze_N;
   s.load_factor = s.target;
   s.ctx.exact_steps = true;
   ContactStepRecord rec;
@@ -353,10 +414,32 @@ Next accept_step(LoadStepping& s, const NewtonOutcome& o) {
     ++s.result.quasi_static_steps;
   }
   const double limit = s.balance_limit;
+  const EnergyLedger ledger_before = s.ledger;
   audit_step(s.ledger, s.ctx, s.ws, s.cw, s.load_factor, rec);  // work in, energy held
+  const Implausibility why = implausible_state(rec, limit, s.energy_floor_mJ);
+  // The ledger's work is the trapezoid of the clamp's wrench over the step, and the predictor may
+  // carry a point into a wall that then pushes it out: both err by about the step's change of
+  // force times its length (a contact that hands over to the next point as the array slides on
+  // a rim, 0.13 mN over 0.2 mm at the CT map's run 207: 1.3e-5 mJ, as much as the energies
+  // audited). An excess over an equilibrium step is retried at half the length, down to
+  // 1/kEnergyBisections of the nominal increment, and refused only if it holds there.
+  if (why == Implausibility::energy_excess && !s.dynamic &&
+      s.target - from > s.nominal_increment / kEnergyBisections * (1.0 + 1e-9)) {
+    spdlog::debug("load {:.9g}: {:.4g} mJ held beyond {:.4g} mJ put in; the step again at half its length",
+                  s.target, rec.stored_energy_mJ - rec.initial_energy_mJ, rec.input_work_mJ);
+    s.ledger = ledger_before;
+    s.load_factor = from;
+    s.result.squeezes_released = squeezes_before;
+    s.result.largest_squeeze_N = largest_squeeze_before_N;
+    --s.result.quasi_static_steps;
+    undo_step(s);
+    s.increment = 0.5 * (s.target - from);
+    ++s.result.energy_cuts;
+    return Next::retry;
+  }
   ++s.result.energy_checks;
   s.result.max_energy_ratio = std::max(s.result.max_energy_ratio, energy_ratio(rec));
-  if (const Implausibility why = implausible_state(rec, limit, s.energy_floor_mJ); why != Implausibility::none) {
+  if (why != Implausibility::none) {
     s.result.failure = SolveFailure{.kind = SolveFailureKind::implausible_state, .load_factor = s.load_factor,
                                     .imbalance = why == Implausibility::non_finite
                                                      ? std::numeric_limits<double>::quiet_NaN()

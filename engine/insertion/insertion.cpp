@@ -40,19 +40,32 @@ double radius_from_tip_mm(const ImplantSpec& implant, double from_tip_mm) {
 }
 
 /// Where the implant, straight on the axis as the tool places it, comes closer to the wall than
-/// its own radius there: the distance behind the entry point (mm) and the gap there; a negative
-/// distance when it is clear everywhere. Such a tool would start with the array in the bone (the
-/// guide's or the clamp's hold would keep it there), which no surgery can do.
+/// its own radius there, or lies behind it: the distance behind the entry point (mm) and the
+/// centreline's distance to the wall there, negative behind it; a negative distance behind the
+/// entry when it is clear everywhere. Such a tool would start with the array in the bone (the
+/// guide's or the clamp's hold would keep it there), which no surgery can do. The side is the
+/// contact search's own (collision_points.cpp): within the radius, the margin and the skin of a
+/// wall, behind it is inside the bone, whatever the depth (beside an open rim the distance is
+/// unsigned). A lumen-only CT mesh has bone round it, not the middle ear: at 84 deg the straight
+/// array lay 3.4 mm behind its outer face, and the first contact solve diverged (the 1024-run
+/// stress map). The tip is checked too: a 2.64 mm tip at the CT cochlea's entry point started
+/// 21 um inside its wall, and the first solve pushed it out with energy no push had put in.
 std::pair<double, double> placed_in_wall(const ImplantSpec& implant, const InsertionSpec& spec,
                                          const Eigen::Vector3d& entry_mm, const Eigen::Vector3d& axis,
-                                         const SurfaceIndex& wall) {
+                                         const SurfaceIndex& wall, double margin_mm) {
   constexpr double sample_mm = 0.05;
   const double length_mm = implant_length_mm(implant);
+  double thickest_mm = 0.0;  // the contact search's skin is the largest radius (load_stepping.cpp)
+  for (double from_tip = 0.0; from_tip <= length_mm + 1e-9; from_tip += sample_mm)
+    thickest_mm = std::max(thickest_mm, radius_from_tip_mm(implant, from_tip));
+  const double skin_mm = std::max(margin_mm, thickest_mm);
   for (double from_tip = 0.0; from_tip <= length_mm + 1e-9; from_tip += sample_mm) {
     const double back = spec.start_gap_mm + from_tip, radius_mm = radius_from_tip_mm(implant, from_tip);
-    if (back < 0.5 * sample_mm) continue;  // the tip at the entry point is the window's centre
-    const SurfaceHit hit = wall.closest_point(entry_mm - back * axis, radius_mm);
-    if (hit.found && hit.distance_mm < radius_mm) return {back, hit.distance_mm};
+    const SurfaceHit hit = wall.closest_point(entry_mm - back * axis, radius_mm + margin_mm + skin_mm);
+    if (!hit.found) continue;
+    const double distance_mm =
+        wall.on_boundary(hit.feature, hit.feature_index) ? hit.distance_mm : hit.signed_distance_mm;
+    if (distance_mm < radius_mm) return {back, distance_mm};
   }
   return {-1.0, 0.0};
 }
@@ -150,17 +163,19 @@ namespace {
 bool refuse_placement(const InsertionModel& model, InsertionState& state) {
   const InsertionSpec& spec = model.spec;
   const auto [back_mm, gap_mm] = placed_in_wall(model.scene.implant, spec, model.cochlea.entry_point_mm,
-                                                model.pose.axis, model.wall);
-  if (back_mm <= 0.0) return false;
+                                                model.pose.axis, model.wall, model.scene.contact.margin_mm);
+  if (back_mm < 0.0) return false;
   const double from_tip_mm = back_mm - spec.start_gap_mm;
   decide(state, InsertionStatus::blocked,
-         fmt::format("the tool cannot be placed: {:.2f} mm before the entry point ({}) the straight array passes "
-                     "{:.3f} mm from the wall, closer than its radius there, {:.3f} mm (it would start in the bone)",
+         fmt::format("the tool cannot be placed: {:.2f} mm before the entry point ({}) the straight array {} "
+                     "(it would start in the bone)",
                      back_mm,
                      spec.guide != "tube"                  ? "unguided"
                      : back_mm <= spec.free_length_mm + 1e-9 ? "the guide's free stretch"
                                                            : "inside the guide",
-                     gap_mm, radius_from_tip_mm(model.scene.implant, from_tip_mm)),
+                     gap_mm < 0.0 ? fmt::format("lies {:.3f} mm behind the wall", -gap_mm)
+                                  : fmt::format("passes {:.3f} mm from the wall, closer than its radius there, {:.3f} mm",
+                                                gap_mm, radius_from_tip_mm(model.scene.implant, from_tip_mm))),
          0.0);
   return true;
 }

@@ -147,6 +147,9 @@ void write_stability(h5::Writer& out, const ContactStaticResult& solve, double t
   out.write_attribute("/stability", "max_energy_ratio", solve.max_energy_ratio);
   // Steps halved to land on the force limit instead of past it.
   out.write_attribute("/stability", "force_cap_cuts", static_cast<std::int64_t>(solve.force_cap_cuts));
+  out.write_attribute("/stability", "steps_shortened_before_walls",
+                      static_cast<std::int64_t>(solve.steps_shortened_before_walls));
+  out.write_attribute("/stability", "energy_cuts", static_cast<std::int64_t>(solve.energy_cuts));
   // Points whose walls' self-balanced squeeze was removed (contact_squeeze.hpp): iterates, and
   // the most normal force removed at one point, mN.
   out.write_attribute("/stability", "squeezes_released", static_cast<std::int64_t>(solve.squeezes_released));

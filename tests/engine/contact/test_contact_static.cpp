@@ -344,9 +344,12 @@ TEST_CASE("Far from every wall, collision points are not queried again, mu = 0 h
     skipped += s.queries_skipped;
     CHECK(s.contacts == 0);
   }
-  INFO(made << " queries made, " << skipped << " skipped, " << far.collision_points << " points");
-  // Each point is queried once (its first look finds the wall beyond radius + margin + skin).
-  CHECK(made == far.collision_points);
+  INFO(made << " queries made in the steps, " << far.start_queries << " at the start, " << skipped << " skipped, "
+            << far.collision_points << " points");
+  // Each point is queried once, at the start (its first look finds the wall beyond radius +
+  // margin + skin), and never in a step.
+  CHECK(far.start_queries == far.collision_points);
+  CHECK(made == 0);
   CHECK(skipped > 4 * made);
 
   // The rod on the plane again with mu = 0: contacts press, no friction force anywhere.

@@ -213,6 +213,73 @@ TEST_CASE("The insertion into the real segmented cochlea ends with an outcome, n
   check_invariants(scene, r);
 }
 
+/// BeamAdapter's scene in the CT cochlea with one run of the 1024-run stress map
+/// (studies/scenes/stress_beamadapter_1024_study.toml, `cisim design ... --run-scene N`): its
+/// array (elements, diameters base to tip, modulus), tool pose, increment, friction and membrane.
+BeamScene ct_stress_run(int elements, double base_diameter_mm, double tip_diameter_mm, double modulus_MPa,
+                        double angle_deg, double azimuth_deg, double step_mm, double mu, double membrane_MPa) {
+  BeamScene scene =
+      parse_scene_file(std::string(CISIM_SOURCE_DIR) + "/studies/scenes/insert_into_beamadapter_cochlea.toml");
+  scene.implant.elements = elements;
+  scene.implant.sections[0].diameter_start_mm = base_diameter_mm;
+  scene.implant.sections[0].diameter_end_mm = tip_diameter_mm;
+  scene.implant.sections[0].youngs_modulus_MPa = modulus_MPa;
+  scene.insertion.angle_deg = angle_deg;
+  scene.insertion.azimuth_deg = azimuth_deg;
+  scene.insertion.step_mm = step_mm;
+  scene.contact.friction = mu;
+  scene.contact.margin_mm = 0.16;
+  scene.membrane.youngs_modulus_MPa = membrane_MPa;
+  return scene;
+}
+
+TEST_CASE("A tip 0.05 mm before a wall of the CT cochlea is not carried through it by a 0.58 mm step", "[insertion]") {
+  // Run 25 of the 1024-run CT map: the rigid predictor of a 0.576 mm step took the tip, 46 um
+  // before a wall facing it, 0.5 mm on, where the closest facet had the tip on its free side:
+  // it had tunnelled, and the state held 2.57e-5 mJ against 2.55e-7 mJ put in (refused as
+  // implausible). The step is now shortened so that no point's centre passes a wall it has seen.
+  if (!cisim::test::shared_data_file("beamadapter-cochlea/cochlea_wall.obj")) return;
+  const BeamScene scene = ct_stress_run(41, 0.9186, 0.5179, 174.79, 22.860, -1.661, 0.57596, 0.10867, 0.05636);
+  const InsertionResult r = insert(scene);
+  INFO(status_name(r.status) << " at " << r.depth_mm << " mm: " << r.reason);
+  CHECK(r.status != InsertionStatus::failed);
+  CHECK(r.solve.steps_shortened_before_walls > 0);
+  CHECK(r.depth_mm > 2.0);  // past the wall it met at 1.1 mm
+  check_invariants(scene, r);
+}
+
+TEST_CASE("A state holding more energy than a long step's ledger put in is retried at half the step", "[insertion]") {
+  // Run 207 of the 1024-run CT map: a 1.3 mm array at mu 0.0075 sliding over an open rim of the
+  // mesh hands its contact from one point to the next within a 0.2 mm step; the trapezoid of the
+  // clamp's force then errs by as much as the energies held (1.155e-5 against 6.83e-6 mJ at
+  // 2.2 mm, refused). Halved, the step's state balances its ledger and the run goes on.
+  if (!cisim::test::shared_data_file("beamadapter-cochlea/cochlea_wall.obj")) return;
+  const BeamScene scene = ct_stress_run(18, 1.3633, 1.3015, 9.6094, 44.394, 0.1157, 0.20256, 0.0074951, 18.027);
+  const InsertionResult r = insert(scene);
+  INFO(status_name(r.status) << " at " << r.depth_mm << " mm: " << r.reason);
+  CHECK(r.status != InsertionStatus::failed);
+  CHECK(r.solve.energy_cuts > 0);
+  CHECK(r.depth_mm > 2.3);
+  CHECK(r.solve.max_energy_ratio <= 1.5);
+  check_invariants(scene, r);
+}
+
+TEST_CASE("A straight array laid behind the CT cochlea's outer face is refused at placement", "[insertion]") {
+  // Run 439 of the 1024-run CT map: at 84 deg the straight array, 2.4 mm thick at the tip, lay
+  // 2.1 mm behind the lumen mesh's outer face (the bone round the cochlea, not the middle ear),
+  // beyond its radius from the face, so the placement check, which looked only that far, let it
+  // start there: the first contact solve met 3.4 mm of penetration and diverged (failed).
+  if (!cisim::test::shared_data_file("beamadapter-cochlea/cochlea_wall.obj")) return;
+  const BeamScene scene = ct_stress_run(13, 0.5143, 2.4226, 2379.9, 83.857, -0.1698, 0.041573, 0.65041, 2.9509);
+  const InsertionResult r = insert(scene);
+  INFO(status_name(r.status) << " at " << r.depth_mm << " mm: " << r.reason);
+  CHECK(r.status == InsertionStatus::blocked);
+  CHECK(r.depth_mm == 0.0);
+  CHECK(r.reason.find("cannot be placed") != std::string::npos);
+  CHECK(r.reason.find("mm behind the wall") != std::string::npos);
+  CHECK(r.increments.empty());
+}
+
 TEST_CASE("SOFA's scene, fed at the entry point, goes all the way frictionless", "[insertion][sofa]") {
   // Issue 15: the wire of BeamAdapter's scene into the real segmented wall (open, non-manifold,
   // with doubled sheets), fed out at the entry. It used to fail at 3.7 mm.

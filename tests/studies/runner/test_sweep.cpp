@@ -423,8 +423,14 @@ TEST_CASE("a study's failed runs are drawn one picture a run, each repeated to t
 /// status stayed; the 12 runs that reach the cochlea moved, peak push by at most 1.5 % (run 7:
 /// 25.68 to 25.28 mN), peak wall force by at most 5.5 % (run 9, stick-slip at 20 deg: 309.2 to
 /// 292.1 mN), the blocked runs' depths by at most 0.16 mm (run 5: 15.25 to 15.41 mm);
-/// results/stability.md, "The guide tube's penalty". Update it only on purpose, saying why.
-constexpr std::uint64_t kBuiltinSliceHash = 0x0e2a840cdae04536ull;
+/// results/stability.md, "The guide tube's penalty". Then (0x0e2a840cdae04536 before) equilibrium
+/// steps shortened so that no point is carried through a wall it has seen ahead, the start's walls
+/// queried, and energy-excess steps halved (results/stability.md, "Tunnelling"): every status
+/// stayed and 16 of the 18 runs kept every summary value; the two at 20 deg and mu 0.45 and 0.6,
+/// in stick-slip, moved (3 steps shortened in the second): blocked at 16.945 mm (16.944) with
+/// 100.00 mN (100.03) and at 15.247 mm (15.254) with 100.04 mN (101.02), peak wall force 201.8
+/// (202.8) and 154.7 mN (155.3). Update it only on purpose, saying why.
+constexpr std::uint64_t kBuiltinSliceHash = 0xe8a3d2eef03e8b79ull;
 
 TEST_CASE("every run of the built-in study ends by a physical rule, none failed", "[studies][sweep][builtin]") {
   // Issue 15: "Every run of the built-in study either completes or ends by a physical rule", and
