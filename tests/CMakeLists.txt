@@ -78,3 +78,10 @@ if(CISIM_MPI)
 endif()
 # --warn NoTests: a name that matches no test (ctest splits names at ";") fails instead of passing empty.
 catch_discover_tests(cisim_tests EXTRA_ARGS --warn NoTests)
+# The longest test (the built-in study's slice: 275-421 s in CI, two threads) first: ctest -j runs
+# tests in descending COST, and a fresh clone has no cost data, so without it the slice started
+# among the last and the suite took its whole length after the rest (531 s in CI at 2494501).
+# Set after discovery: this file is included after catch_discover_tests' own.
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/test_costs.cmake"
+     "set_tests_properties(\"every run of the built-in study ends by a physical rule, none failed\" PROPERTIES COST 1000)\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${CMAKE_CURRENT_BINARY_DIR}/test_costs.cmake")
