@@ -129,7 +129,15 @@ InsertionModel::InsertionModel(const BeamScene& scene_in, const CochleaModel& co
       pose(insertion_pose(cochlea_in, scene_in.insertion, implant_length_mm(scene_in.implant))),
       placed(insertion_scene(scene_in, pose)),
       beam(build_beam_model(placed.implant, placed.base)),
-      tip_start_mm(cochlea_in.entry_point_mm - scene_in.insertion.start_gap_mm * pose.axis) {
+      tip_start_mm(cochlea_in.entry_point_mm - scene_in.insertion.start_gap_mm * pose.axis),
+      wall_low_mm(Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity())),
+      wall_high_mm(-wall_low_mm),
+      tip_radius_mm(radius_from_tip_mm(scene_in.implant, 0.0)) {
+  for (const Eigen::Vector3d& v : wall.mesh().vertices_mm) {
+    wall_low_mm = wall_low_mm.cwiseMin(v);
+    wall_high_mm = wall_high_mm.cwiseMax(v);
+  }
+  tip_start_outside_mm = outside_box_mm(tip_start_mm, wall_low_mm, wall_high_mm);
   // The tool's guide tube ends free_length_mm before the entry point, on the insertion axis.
   if (spec.guide == "tube") guide = make_guide_tube(beam, cochlea.entry_point_mm - spec.free_length_mm * pose.axis, pose.axis);
 }
@@ -201,7 +209,7 @@ InsertionResult run_insertion(const BeamScene& scene, const CochleaModel& cochle
   if (refuse_placement(model, state)) return std::move(state.result);  // it would start in the bone
   const StepObserver after_each_increment = [&](const AcceptedStep& step) {
     record_increment(model, state, step);  // depth, push, wall and membrane forces, tip, angular depth
-    apply_stop_rules(model, state, step);  // rupture, fold-over, buckle outside, force limit, stall
+    apply_stop_rules(model, state, step);  // rupture, fold-over, buckle outside, force limit, gone, stall
     decide_at_depth(model, state, step);   // at the target depth: complete, folded, or not inside
     return !state.decided;
   };

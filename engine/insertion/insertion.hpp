@@ -33,8 +33,11 @@
 ///    centreline's tangent fold_length_mm behind it;
 ///  - buckled outside: a node outside the cochlea (behind the plane through the entry point
 ///    normal to t) lies more than buckle_deflection_mm off the insertion axis;
-///  - blocked: the insertion force exceeds force_limit_N, or over the last stall_window_mm of
-///    tool advance the tip moved less than stall_fraction of that advance;
+///  - blocked: the insertion force exceeds force_limit_N; or the tip has left the cochlea: it lies
+///    farther outside the wall mesh's bounding box than it started by more than its diameter (it
+///    missed the entrance, or went out through an opening of a cropped mesh, into the bone the
+///    scene leaves out); or over the last stall_window_mm of tool advance the tip moved less than
+///    stall_fraction of that advance;
 ///  - fold-over at the depth: the tool has advanced target_depth_mm with the tip folded as above
 ///    (a run without stop rules, or a tip preplaced folded, as the seed's fold-over case);
 ///  - complete: the tool has advanced target_depth_mm with the tip inside the cochlea (in front

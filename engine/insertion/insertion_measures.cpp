@@ -43,6 +43,10 @@ double tip_turn_deg(const AcceptedStep& s, double length_mm) {
 
 }  // namespace
 
+double outside_box_mm(const Eigen::Vector3d& p, const Eigen::Vector3d& low, const Eigen::Vector3d& high) {
+  return (low - p).cwiseMax(p - high).cwiseMax(0.0).norm();
+}
+
 double polar_angle_rad(const CochleaModel& cochlea, const Eigen::Vector3d& p) {
   const Eigen::Vector3d& m = cochlea.modiolar_axis;
   const Eigen::Vector3d r0 = cochlea.entry_point_mm - cochlea.modiolus_origin_mm;

@@ -29,6 +29,10 @@ struct InsertionModel {
   BeamModel beam;
   GuideTube guide;                   ///< the tool's tube, which ends free_length_mm before the entry
   Eigen::Vector3d tip_start_mm;      ///< the tip where the tool sets the array down
+  Eigen::Vector3d wall_low_mm;       ///< the wall mesh's axis-aligned bounds: the lumen lies inside
+  Eigen::Vector3d wall_high_mm;
+  double tip_start_outside_mm;       ///< how far the tip starts outside those bounds (0: inside)
+  double tip_radius_mm;
 
   InsertionModel(const BeamScene& scene, const CochleaModel& cochlea, const SurfaceIndex& wall,
                  const MembraneGeometry* membrane);
@@ -51,6 +55,8 @@ InsertionState start_insertion(const InsertionModel& model, bool keep_frames);
 void decide(InsertionState& state, InsertionStatus status, std::string reason, double depth_mm);
 
 // insertion_measures.cpp
+/// Distance (mm) from `p` to the box [low, high]: 0 inside it.
+double outside_box_mm(const Eigen::Vector3d& p, const Eigen::Vector3d& low, const Eigen::Vector3d& high);
 /// Angle (rad) of `p` about the modiolar axis, in the plane normal to it, from the entry point.
 double polar_angle_rad(const CochleaModel& cochlea, const Eigen::Vector3d& p);
 /// Appends the accepted step's increment: depth, push, wall and membrane forces, tip, angular
@@ -58,7 +64,8 @@ double polar_angle_rad(const CochleaModel& cochlea, const Eigen::Vector3d& p);
 void record_increment(const InsertionModel& model, InsertionState& state, const AcceptedStep& step);
 
 // outcome_rules.cpp
-/// The stop rules on the last increment: rupture, fold-over, buckle outside, force limit, stall.
+/// The stop rules on the last increment: rupture, fold-over, buckle outside, force limit, the tip
+/// gone from the cochlea, stall.
 void apply_stop_rules(const InsertionModel& model, InsertionState& state, const AcceptedStep& step);
 /// At the target depth: complete, folded over, or blocked with the tip not inside.
 void decide_at_depth(const InsertionModel& model, InsertionState& state, const AcceptedStep& step);

@@ -60,6 +60,16 @@ void apply_stop_rules(const InsertionModel& model, InsertionState& state, const 
     decide(state, InsertionStatus::blocked,
            fmt::format("insertion force {:.3f} mN exceeds the limit {:.3f} mN", 1e3 * inc.insertion_force_N,
                        1e3 * spec.force_limit_N), d);
+  } else if (const double out_mm = outside_box_mm(inc.tip_position_mm, model.wall_low_mm, model.wall_high_mm);
+             out_mm > model.tip_start_outside_mm + 2.0 * model.tip_radius_mm) {
+    // The lumen lies inside the wall mesh's bounds. A tip that has gone a diameter farther from
+    // them than it started has missed the entrance, or left through an opening of a cropped
+    // mesh, into what the scene leaves out: the bone (or the middle ear). No push brings it in,
+    // and the walls it meets there face away from it (the CT map's failures at 81-85 deg).
+    decide(state, InsertionStatus::blocked,
+           fmt::format("the tip has left the cochlea: it lies {:.3f} mm outside the wall mesh's bounds, more than "
+                       "its diameter ({:.3f} mm) beyond where it started ({:.3f} mm outside)",
+                       out_mm, 2.0 * model.tip_radius_mm, model.tip_start_outside_mm), d);
   } else if (d >= spec.stall_window_mm - 1e-12) {
     // The increment at (or just before) one window back.
     const std::vector<InsertionIncrement>& increments = state.result.increments;

@@ -280,6 +280,28 @@ TEST_CASE("A straight array laid behind the CT cochlea's outer face is refused a
   CHECK(r.increments.empty());
 }
 
+TEST_CASE("A tip that slides off the CT cochlea's entrance is stopped once it has left the mesh's bounds", "[insertion]") {
+  // Run 618 of the 1024-run CT map: a stiff 2.6 mm array at 82 deg misses the round window and
+  // goes 12 mm on through what the lumen mesh leaves out (the bone), until its shaft met a face
+  // of the mesh from behind, 3.5 mm deep: no time step converged there (failed). 415 runs of the
+  // map went to the target depth so and ended "not inside the cochlea". Stopped where the tip
+  // has gone a diameter farther from the mesh's bounding box than it started, it is blocked.
+  if (!cisim::test::shared_data_file("beamadapter-cochlea/cochlea_wall.obj")) return;
+  const BeamScene scene = ct_stress_run(24, 2.5948, 0.61983, 13848.67, 81.5887, 0.034532, 0.095586, 0.67541, 28.285);
+  const InsertionResult r = insert(scene);
+  INFO(status_name(r.status) << " at " << r.depth_mm << " mm: " << r.reason);
+  REQUIRE(r.status == InsertionStatus::blocked);
+  CHECK(r.reason.find("the tip has left the cochlea") != std::string::npos);
+  // It starts 0.943 mm outside the bounds (the scene's entry point lies before the mesh) and is
+  // stopped within an increment of 0.943 + 0.620 mm: at 3.8 mm of 20, long before the wall behind.
+  const InsertionIncrement& last = r.increments.back();
+  CHECK(r.depth_mm < 5.0);
+  CHECK(r.depth_mm > 1.0);
+  const double before_mm = r.increments.size() > 1 ? r.increments[r.increments.size() - 2].depth_mm : 0.0;
+  CHECK(last.depth_mm - before_mm < 0.1);
+  check_invariants(scene, r);
+}
+
 TEST_CASE("SOFA's scene, fed at the entry point, goes all the way frictionless", "[insertion][sofa]") {
   // Issue 15: the wire of BeamAdapter's scene into the real segmented wall (open, non-manifold,
   // with doubled sheets), fed out at the entry. It used to fail at 3.7 mm.
