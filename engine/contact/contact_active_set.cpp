@@ -37,7 +37,6 @@ contact::PgsReport solve_subset(ContactWorkspace& cw, int k, const contact::PgsO
               cw.delassus[static_cast<std::size_t>(i * k + r) * rows + j * k + q];
       }
     }
-    cw.sub_friction[a] = cw.friction[i];
   }
   const contact::ContactProblem problem{
       s, k, std::span<const double>(cw.sub_delassus.data(), static_cast<std::size_t>(s) * k * s * k),

@@ -165,8 +165,7 @@ void assemble_step_tangent(const StepContext& ctx, BeamWorkspace& ws) {
 
 /// b of the contact problem for a free update: each contact's normal gap after it, and its
 /// slip since the step started.
-void fill_free_displacement(const StepContext& ctx, ContactWorkspace& cw, const std::vector<double>& free_increment,
-                            int k) {
+void fill_free_displacement(ContactWorkspace& cw, const std::vector<double>& free_increment, int k) {
   for (std::size_t i = 0; i < cw.contacts.size(); ++i) {
     const Contact& c = cw.contacts[i];
     const Eigen::Vector3d du = point_increment(c, free_increment);
@@ -181,7 +180,6 @@ void fill_free_displacement(const StepContext& ctx, ContactWorkspace& cw, const 
       cw.free_displacement[i * k + 1] = c.tangent1.dot(rel);
       cw.free_displacement[i * k + 2] = c.tangent2.dot(rel);
     }
-    cw.friction[i] = ctx.spec.friction;
   }
 }
 
@@ -214,7 +212,7 @@ bool exact_step_for_states(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   for (std::size_t i = 0; i < ws.residual.size(); ++i) cw.exact_free_increment[i] = -ws.residual[i];
   kernels::solve_in_place(cw.exact_factor, cw.exact_free_increment.data());
   assemble_delassus(cw, cw.exact_factor, k);                                  // W and b of K
-  fill_free_displacement(ctx, cw, cw.exact_free_increment, k);
+  fill_free_displacement(cw, cw.exact_free_increment, k);
   const contact::ContactProblem exact = problem();
   contact::PgsWorkspace& pws = cw.pgs;  // within the capacity reserved for m contacts
   pws.displacement_mm.resize(rows);
@@ -349,7 +347,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   std::fill(ws.increment.begin(), ws.increment.end(), 0.0);
   bool exact = false;  // the step from the true tangent (exact_step_for_states)?
   if (m > 0) {
-    fill_free_displacement(ctx, cw, cw.free_increment, k);
+    fill_free_displacement(cw, cw.free_increment, k);
     contact::PgsReport report;
     int rounds = 0;
     contact::PgsOptions pgs = ctx.pgs;

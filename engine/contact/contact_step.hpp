@@ -45,6 +45,9 @@ struct ContactWorkspace {
   std::vector<int> node_to_selected;           ///< node -> index in rows, -1 if none
   std::vector<double> inverse_blocks;          ///< 9 k^2
   kernels::InverseBlocksWorkspace inverse_ws;
+  /// The scene's mu, one per contact (and per active contact: sub_friction): filled as the
+  /// arrays grow, never per iterate. One value today; the solve takes one a contact.
+  double friction_coefficient = 0.0;
   std::vector<double> delassus, free_displacement, friction, force;
   /// One row of W's centreline compliances, H_i K^-1 H_j^T (3 x 3, mm/N) for every contact j: the
   /// planes of one collision point share them.
@@ -74,7 +77,8 @@ struct ContactWorkspace {
       : points(sample_collision_points(model, spec.point_spacing)),
         membrane(membrane_geometry),
         memory(points.count()),
-        saved_memory(points.count()) {
+        saved_memory(points.count()),
+        friction_coefficient(spec.friction) {
     const int m = points.count();  // typical most contacts; a crease adds more (ensure_capacity)
     const int nodes = model.elements.count() + 1;
     cache.reset(m);
@@ -106,14 +110,14 @@ struct ContactWorkspace {
     if (static_cast<int>(status.size()) >= m) return;
     delassus.resize(9 * static_cast<std::size_t>(m) * m);
     free_displacement.resize(3 * m);
-    friction.resize(m);
+    friction.resize(m, friction_coefficient);
     force.resize(3 * m);
     status.resize(m);
     active_set.reserve(m);
     in_active_set.resize(m);
     sub_delassus.resize(9 * static_cast<std::size_t>(m) * m);
     sub_free.resize(3 * m);
-    sub_friction.resize(m);
+    sub_friction.resize(m, friction_coefficient);
     sub_force.resize(3 * m);
     sub_status.resize(m);
     stabilised_force.resize(3 * m);

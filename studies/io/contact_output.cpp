@@ -35,20 +35,20 @@ void write_load_history(h5::Writer& out, const BeamScene& scene, const std::vect
     history.add(step.load_factor, step.tip_position_mm, scene.load, step.newton_iterations, step.final_residual,
                 step.cuts_before);
     append(base_position, step.base_position_mm);
-    push_force.push_back(push_force_N(step, scene.base));
-    append(reaction_force, step.base_reaction_force_N);
-    append(reaction_moment, step.base_reaction_moment_N_mm);
+    push_force.push_back(1e3 * push_force_N(step, scene.base));
+    append(reaction_force, 1e3 * step.base_reaction_force_N);
+    append(reaction_moment, 1e3 * step.base_reaction_moment_N_mm);
   }
   history.write(out, "tip loads and base displacement",
                 "relative out-of-balance force, contact included, at which each step was accepted");
   put_rows(out, "/load_history/base_position", base_position, 3, "mm",
            "clamped base node position at each accepted step, x y z");
-  put(out, "/load_history/push_force", push_force, "N",
+  put(out, "/load_history/push_force", push_force, "mN",
       "force the tool pushes the implant with along the base axis: base_reaction_force . base axis, "
       "positive forward");
-  put_rows(out, "/load_history/base_reaction_force", reaction_force, 3, "N",
+  put_rows(out, "/load_history/base_reaction_force", reaction_force, 3, "mN",
            "force the clamp exerts on the implant at each accepted step, x y z");
-  put_rows(out, "/load_history/base_reaction_moment", reaction_moment, 3, "N*mm",
+  put_rows(out, "/load_history/base_reaction_moment", reaction_moment, 3, "mN*mm",
            "moment the clamp exerts on the implant about the base node at each accepted step, x y z");
 }
 
@@ -85,18 +85,18 @@ void write_contact_forces(h5::Writer& out, const std::vector<ContactStepRecord>&
   std::vector<double> wall_force, normal_force, friction_force, force_balance, moment_balance;
   std::vector<double> penetration, cone_violation;
   for (const ContactStepRecord& step : steps) {
-    append(wall_force, step.wall_force_N);
-    normal_force.push_back(step.wall_normal_force_N);
-    friction_force.push_back(step.wall_friction_force_N);
+    append(wall_force, 1e3 * step.wall_force_N);
+    normal_force.push_back(1e3 * step.wall_normal_force_N);
+    friction_force.push_back(1e3 * step.wall_friction_force_N);
     force_balance.push_back(step.force_balance);
     moment_balance.push_back(step.moment_balance);
     penetration.push_back(step.max_penetration_mm);
     cone_violation.push_back(step.max_cone_violation);
   }
-  put_rows(out, "/contact/wall_force", wall_force, 3, "N",
+  put_rows(out, "/contact/wall_force", wall_force, 3, "mN",
            "sum of the walls' forces on the implant at each accepted step, x y z");
-  put(out, "/contact/wall_normal_force", normal_force, "N", "sum of the contacts' normal force magnitudes");
-  put(out, "/contact/wall_friction_force", friction_force, "N", "sum of the contacts' friction force magnitudes");
+  put(out, "/contact/wall_normal_force", normal_force, "mN", "sum of the contacts' normal force magnitudes");
+  put(out, "/contact/wall_friction_force", friction_force, "mN", "sum of the contacts' friction force magnitudes");
   put(out, "/contact/force_balance", force_balance, "1",
       "|base reaction + tip force + wall forces| over the force scale");
   put(out, "/contact/moment_balance", moment_balance, "1",
@@ -111,19 +111,19 @@ void write_membrane(h5::Writer& out, const ContactStaticResult& result) {
   std::vector<double> force, normal_force, largest, deflection, stress;
   std::vector<int> contacts, made, skipped;
   for (const ContactStepRecord& step : result.steps) {
-    append(force, step.membrane_force_N);
-    normal_force.push_back(step.membrane_normal_force_N);
-    largest.push_back(step.membrane_max_contact_force_N);
-    deflection.push_back(step.membrane_max_deflection_mm);
+    append(force, 1e3 * step.membrane_force_N);
+    normal_force.push_back(1e3 * step.membrane_normal_force_N);
+    largest.push_back(1e3 * step.membrane_max_contact_force_N);
+    deflection.push_back(1e3 * step.membrane_max_deflection_mm);
     stress.push_back(1e3 * step.membrane_max_stress_MPa);
     contacts.push_back(step.membrane_contacts);
     made.push_back(static_cast<int>(step.membrane_queries_made));
     skipped.push_back(static_cast<int>(step.membrane_queries_skipped));
   }
-  put_rows(out, "/contact/membrane_force", force, 3, "N", "sum of the membrane's forces on the implant, x y z");
-  put(out, "/contact/membrane_normal_force", normal_force, "N", "sum of the membrane contacts' normal forces");
-  put(out, "/contact/membrane_max_contact_force", largest, "N", "largest force of one membrane contact");
-  put(out, "/contact/membrane_max_deflection", deflection, "mm", "largest displacement of the membrane");
+  put_rows(out, "/contact/membrane_force", force, 3, "mN", "sum of the membrane's forces on the implant, x y z");
+  put(out, "/contact/membrane_normal_force", normal_force, "mN", "sum of the membrane contacts' normal forces");
+  put(out, "/contact/membrane_max_contact_force", largest, "mN", "largest force of one membrane contact");
+  put(out, "/contact/membrane_max_deflection", deflection, "um", "largest displacement of the membrane");
   put(out, "/contact/membrane_max_stress", stress, "kPa", "largest von Mises stress of the membrane");
   put(out, "/contact/membrane_contacts", contacts, "1", "membrane contacts carrying a force");
   put(out, "/contact/membrane_queries_made", made, "1", "membrane proximity queries made during the step");
@@ -147,8 +147,8 @@ void write_final_contacts(h5::Writer& out, const std::vector<ContactForce>& cont
     surface.push_back(static_cast<int>(c.surface));
     append(position, c.position_mm);
     append(normal, c.normal);
-    append(force, c.force_N);
-    normal_force.push_back(c.normal_force_N);
+    append(force, 1e3 * c.force_N);
+    normal_force.push_back(1e3 * c.normal_force_N);
     gap.push_back(c.gap_mm);
     slipping.push_back(c.slipping ? 1 : 0);
   }
@@ -156,8 +156,8 @@ void write_final_contacts(h5::Writer& out, const std::vector<ContactForce>& cont
   put_rows(out, "/contact/final_position", position, 3, "mm",
            "centreline position of each final contact's collision point, x y z");
   put_rows(out, "/contact/final_normal", normal, 3, "1", "unit wall normal at each final contact, toward the lumen");
-  put_rows(out, "/contact/final_force", force, 3, "N", "wall's force on the implant at each final contact, x y z");
-  put(out, "/contact/final_normal_force", normal_force, "N", "normal force magnitude at each final contact");
+  put_rows(out, "/contact/final_force", force, 3, "mN", "wall's force on the implant at each final contact, x y z");
+  put(out, "/contact/final_normal_force", normal_force, "mN", "normal force magnitude at each final contact");
   put(out, "/contact/final_gap", gap, "mm", "gap (signed distance minus local radius) at each final contact");
   put(out, "/contact/final_slipping", slipping, "1", "1 when the final contact slips, 0 when it sticks");
   put(out, "/contact/final_surface", surface, "1", "0: a wall contact, 1: a membrane contact");

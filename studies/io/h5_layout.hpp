@@ -52,8 +52,8 @@ struct LoadHistory {
            double final_residual, int cuts_before) {
     load_factor.push_back(factor);
     append(tip_position, tip_mm);
-    append(tip_force, factor * load.tip_force_N);
-    append(tip_moment, factor * load.tip_moment_N_mm);
+    append(tip_force, 1e3 * factor * load.tip_force_N);
+    append(tip_moment, 1e3 * factor * load.tip_moment_N_mm);
     iterations.push_back(newton_iterations);
     residual.push_back(final_residual);
     cuts.push_back(cuts_before);
@@ -64,8 +64,8 @@ struct LoadHistory {
     put(out, "/load_history/load_factor", load_factor, "1",
         "fraction of the scene's " + loaded + " applied at each accepted step");
     put_rows(out, "/load_history/tip_position", tip_position, 3, "mm", "tip node position at each accepted step, x y z");
-    put_rows(out, "/load_history/tip_force", tip_force, 3, "N", "dead tip force applied at each accepted step, x y z");
-    put_rows(out, "/load_history/tip_moment", tip_moment, 3, "N*mm",
+    put_rows(out, "/load_history/tip_force", tip_force, 3, "mN", "dead tip force applied at each accepted step, x y z");
+    put_rows(out, "/load_history/tip_moment", tip_moment, 3, "mN*mm",
              "dead tip moment applied at each accepted step, x y z");
     put(out, "/load_history/newton_iterations", iterations, "1", "Newton iterations the accepted step took");
     put(out, "/load_history/residual", residual, "1", residual_meaning);

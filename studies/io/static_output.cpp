@@ -42,11 +42,11 @@ void write_solver(h5::Writer& out, const StaticResult& result) {
 
 /// /reaction: force and moment the clamp exerts on the beam.
 void write_reaction(h5::Writer& out, const StaticResult& result) {
-  const Eigen::Vector3d& f = result.base_reaction_force_N;
-  const Eigen::Vector3d& m = result.base_reaction_moment_N_mm;
-  put(out, "/reaction/base_force", std::vector<double>{f.x(), f.y(), f.z()}, "N",
+  const Eigen::Vector3d f = 1e3 * result.base_reaction_force_N;  // mN, as every force the files hold
+  const Eigen::Vector3d m = 1e3 * result.base_reaction_moment_N_mm;
+  put(out, "/reaction/base_force", std::vector<double>{f.x(), f.y(), f.z()}, "mN",
       "reaction force at the clamped base, x y z");
-  put(out, "/reaction/base_moment", std::vector<double>{m.x(), m.y(), m.z()}, "N*mm",
+  put(out, "/reaction/base_moment", std::vector<double>{m.x(), m.y(), m.z()}, "mN*mm",
       "reaction moment at the clamped base about the base node, x y z");
 }
 

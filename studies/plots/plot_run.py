@@ -50,7 +50,7 @@ def main():
         push = f["/insertion/insertion_force"][()] if "/insertion/insertion_force" in f else np.zeros(1)
         wall_n = f["/insertion/wall_normal_force"][()] if "/insertion/wall_normal_force" in f else np.zeros(1)
         axis = f["/insertion/axis"][()] if "/insertion/axis" in f else None
-    force_mN = 1000.0 * normal  # the contact group writes N
+    force_mN = normal  # mN, as every force the files hold
     fig = plt.figure(figsize=(15, 5.2))
     views = [fig.add_subplot(1, 3, 1, projection="3d"), fig.add_subplot(1, 3, 2), fig.add_subplot(1, 3, 3)]
     ax3 = views[0]

@@ -289,9 +289,10 @@ TEST_CASE("A failed insertion reports the contact forces of its last accepted st
   const std::vector<double> wall_history = h5.read("/insertion/wall_normal_force");
   REQUIRE(!normal.empty());
   REQUIRE(!wall_history.empty());
-  // The final contacts' wall forces (N) add up to the last accepted increment's wall force (mN).
+  // The final contacts' wall forces add up to the last accepted increment's wall force (both mN).
+  CHECK(h5.read_string_attribute("/contact/final_normal_force", "units") == "mN");
   double wall_sum_mN = 0.0;
-  for (std::size_t i = 0; i < normal.size(); ++i) wall_sum_mN += surface[i] == 0 ? 1e3 * normal[i] : 0.0;
+  for (std::size_t i = 0; i < normal.size(); ++i) wall_sum_mN += surface[i] == 0 ? normal[i] : 0.0;
   CHECK(wall_sum_mN > 0.0);
   CHECK(wall_sum_mN == Approx(wall_history.back()).epsilon(1e-9));
   CHECK(wall_sum_mN < 1e3);  // an accepted state's, not a failed iterate's
@@ -458,7 +459,7 @@ TEST_CASE("cisim run with [contact] solves against the wall and writes the conta
   // Linear theory: the clamp carries 3 EI delta / L^3 of the load (the rod stops 0.2 mm lower), the
   // plane the rest; 1 % covers the geometric and discretisation effects.
   const double ei_N_mm2 = 250.0 * std::numbers::pi * std::pow(0.5, 4) / 64.0;
-  CHECK(wall_force.back() == Approx(3.6e-4 - 3.0 * ei_N_mm2 * 0.2 / 8000.0).epsilon(0.01));
+  CHECK(wall_force.back() == Approx(1e3 * (3.6e-4 - 3.0 * ei_N_mm2 * 0.2 / 8000.0)).epsilon(0.01));  // mN
   for (const double balance : h5.read("/contact/force_balance")) CHECK(balance < 1e-8);
   for (const double penetration : h5.read("/contact/max_penetration")) CHECK(penetration < 1e-6);
   for (const int converged : h5.read_int("/contact/solver_converged")) CHECK(converged == 1);
@@ -471,7 +472,7 @@ TEST_CASE("cisim run with [contact] solves against the wall and writes the conta
   CHECK(final_shape[1] == 3);
   for (const double normal_force : h5.read("/contact/final_normal_force")) CHECK(normal_force > 0.0);
   // The clamp stays put and every load is along z (no friction): nothing pushes along the axis.
-  for (const double push : h5.read("/load_history/push_force")) CHECK(std::abs(push) < 1e-6);
+  for (const double push : h5.read("/load_history/push_force")) CHECK(std::abs(push) < 1e-3);  // mN: 1e-6 N as before
 }
 
 TEST_CASE("cisim run with [contact] refuses a wall mesh that does not exist, writing nothing", "[cli][contact]") {

@@ -76,8 +76,9 @@ Tip run_and_read(const std::string& scene_text) {
   tip.tangent = qt * Eigen::Vector3d::UnitX();
   const auto f = h5.read("/reaction/base_force");
   const auto m = h5.read("/reaction/base_moment");
-  tip.reaction_force = {f[0], f[1], f[2]};
-  tip.reaction_moment = {m[0], m[1], m[2]};
+  REQUIRE(h5.read_string_attribute("/reaction/base_force", "units") == "mN");
+  tip.reaction_force = 1e-3 * Eigen::Vector3d(f[0], f[1], f[2]);  // N, as the scene's loads
+  tip.reaction_moment = 1e-3 * Eigen::Vector3d(m[0], m[1], m[2]);  // N*mm
   return tip;
 }
 

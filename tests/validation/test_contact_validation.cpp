@@ -48,19 +48,19 @@ friction = {}
   INFO(run.log);
   REQUIRE(run.exit_code == 0);
   cisim::h5::Reader h5(run.output_path);
-  const auto push = h5.read("/load_history/push_force");
-  const auto normal = h5.read("/contact/wall_normal_force");
+  const auto push = h5.read("/load_history/push_force");        // mN
+  const auto normal = h5.read("/contact/wall_normal_force");  // mN
   const auto factor = h5.read("/load_history/load_factor");
   const auto balance = h5.read("/contact/force_balance");
   const auto penetration = h5.read("/contact/max_penetration");
   const auto slip = h5.read("/contact/slip");
   REQUIRE(push.size() == 10);
   for (std::size_t s = 0; s < push.size(); ++s) {
-    INFO("step " << s << ": push " << push[s] << " N, wall normal " << normal[s] << " N");
+    INFO("step " << s << ": push " << push[s] << " mN, wall normal " << normal[s] << " mN");
     // assimp reads the OBJ's coordinates as floats: the bottom facets are flat only to 1e-7 mm,
     // and the rod, clamped on them, presses by up to 3e-7 N more than the load (the engine-level
     // test on an exact mesh asserts 1e-9). Push = mu N holds whatever N is.
-    CHECK(normal[s] == Approx(factor[s] * load_N).epsilon(2e-3));
+    CHECK(normal[s] == Approx(1e3 * factor[s] * load_N).epsilon(2e-3));
     CHECK(push[s] == Approx(mu * normal[s]).epsilon(1e-6));
     CHECK(balance[s] < 1e-7);
     CHECK(penetration[s] < 1e-6);

@@ -342,15 +342,15 @@ TEST_CASE("write_static_result writes every dataset with shapes and units", "[h5
       {"/centreline/deformed_arc_length", {3}, "mm"},
       {"/load_history/load_factor", {2}, "1"},
       {"/load_history/tip_position", {2, 3}, "mm"},
-      {"/load_history/tip_force", {2, 3}, "N"},
-      {"/load_history/tip_moment", {2, 3}, "N*mm"},
+      {"/load_history/tip_force", {2, 3}, "mN"},
+      {"/load_history/tip_moment", {2, 3}, "mN*mm"},
       {"/load_history/newton_iterations", {2}, "1"},
       {"/load_history/residual", {2}, "1"},
       {"/load_history/step_cuts", {2}, "1"},
       {"/solver/residual_history", {8}, "1"},
       {"/solver/residual_history_step", {8}, "1"},
-      {"/reaction/base_force", {3}, "N"},
-      {"/reaction/base_moment", {3}, "N*mm"},
+      {"/reaction/base_force", {3}, "mN"},
+      {"/reaction/base_moment", {3}, "mN*mm"},
   };
   for (const Expected& e : expected) {
     INFO(e.path);
@@ -368,15 +368,15 @@ TEST_CASE("write_static_result writes every dataset with shapes and units", "[h5
   CHECK(r.read("/centreline/deformed_arc_length") == std::vector<double>{0, 5, 17});
   CHECK(r.read("/load_history/load_factor") == std::vector<double>{0.5, 1.0});
   CHECK(r.read("/load_history/tip_position") == std::vector<double>{1, 2, 3, 1, 2, 3});
-  CHECK(r.read("/load_history/tip_force") == std::vector<double>{0, 0.001, 0, 0, 0.002, 0});
-  CHECK(r.read("/load_history/tip_moment") == std::vector<double>{0, 0, 0.05, 0, 0, 0.1});
+  CHECK(r.read("/load_history/tip_force") == std::vector<double>{0, 1, 0, 0, 2, 0});  // mN
+  CHECK(r.read("/load_history/tip_moment") == std::vector<double>{0, 0, 50, 0, 0, 100});  // mN*mm
   CHECK(r.read_int("/load_history/newton_iterations") == std::vector<int>{4, 3});
   CHECK(r.read_int("/load_history/step_cuts") == std::vector<int>{1, 0});
   CHECK(r.read("/load_history/residual") == std::vector<double>{1e-12, 1e-12});
   CHECK(r.read("/solver/residual_history") == result.residual_history);
   CHECK(r.read_int("/solver/residual_history_step") == result.residual_history_step);
-  CHECK(r.read("/reaction/base_force") == std::vector<double>{0, -0.002, 0});
-  CHECK(r.read("/reaction/base_moment") == std::vector<double>{0, 0, -0.5});
+  CHECK(r.read("/reaction/base_force") == std::vector<double>{0, -2, 0});
+  CHECK(r.read("/reaction/base_moment") == std::vector<double>{0, 0, -500});
 }
 
 TEST_CASE("write_static_result records a failed solve", "[h5][static_output]") {
