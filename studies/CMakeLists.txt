@@ -3,6 +3,7 @@ add_library(cisim_io
   io/static_output.cpp
   io/contact_output.cpp
   io/insertion_output.cpp
+  io/run_quantities.cpp
   io/paraview_frames.cpp
 )
 target_include_directories(cisim_io PUBLIC ${PROJECT_SOURCE_DIR})

@@ -53,6 +53,7 @@ add_executable(cisim_tests
   engine/insertion/test_insertion.cpp
   studies/io/test_h5_file.cpp
   studies/io/test_paraview_frames.cpp
+  studies/io/test_run_quantities.cpp
   validation/test_beam_validation.cpp
   validation/test_contact_validation.cpp
   validation/test_membrane_validation.cpp

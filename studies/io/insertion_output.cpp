@@ -7,7 +7,10 @@
 #include "studies/io/h5_file.hpp"
 #include "studies/io/h5_layout.hpp"
 #include "studies/io/paraview_frames.hpp"
+#include "studies/io/run_quantities.hpp"
 
+#include <cstdint>
+#include <string>
 #include <type_traits>
 #include <vector>
 
@@ -18,27 +21,8 @@ using h5_layout::append;
 using h5_layout::put;
 using h5_layout::put_rows;
 
-/// /insertion/membrane_*: the membrane's series, written only when the scene has a membrane.
-void write_membrane_increments(h5::Writer& out, const std::vector<InsertionIncrement>& increments) {
-  std::vector<double> force, local, deflection, stress;
-  std::vector<int> contacts;
-  for (const InsertionIncrement& i : increments) {
-    force.push_back(1e3 * i.membrane_force_N);
-    local.push_back(1e3 * i.membrane_max_contact_force_N);
-    deflection.push_back(1e3 * i.membrane_max_deflection_mm);
-    stress.push_back(1e3 * i.membrane_max_stress_MPa);
-    contacts.push_back(i.membrane_contacts);
-  }
-  put(out, "/insertion/membrane_force", force, "mN", "sum of the basilar membrane's normal contact forces");
-  put(out, "/insertion/membrane_max_contact_force", local, "mN", "largest force of one membrane contact");
-  put(out, "/insertion/membrane_max_deflection", deflection, "um", "largest displacement of the membrane");
-  put(out, "/insertion/membrane_max_stress", stress, "kPa",
-      "largest von Mises stress of the membrane (top or bottom surface of a triangle)");
-  put(out, "/insertion/membrane_contacts", contacts, "1", "membrane contacts carrying a force");
-}
-
-/// One column of /insertion: its name, units and description, and how an increment gives it. The
-/// table below is the one place each per-increment quantity of the file is defined.
+/// One column of /insertion that is not a scalar quantity (run_quantities.hpp holds those): its
+/// name, units and description, and how an increment gives it.
 template <class T>
 struct Column {
   const char* name;
@@ -48,37 +32,6 @@ struct Column {
 };
 
 using I = const InsertionIncrement&;
-const Column<double> kScalarColumns[] = {
-    {"depth", "mm", "tool advance along the insertion axis at each accepted push increment", [](I i) { return i.depth_mm; }},
-    {"time", "s", "time of the increment at the tool's constant speed", [](I i) { return i.time_s; }},
-    {"insertion_force", "mN", "axial reaction at the tool: the force pushing the implant in along the insertion axis",
-     [](I i) { return 1e3 * i.insertion_force_N; }},
-    {"wall_normal_force", "mN", "sum of the walls' normal contact forces", [](I i) { return 1e3 * i.wall_normal_force_N; }},
-    {"wall_friction_force", "mN", "sum of the walls' friction force magnitudes",
-     [](I i) { return 1e3 * i.wall_friction_force_N; }},
-    {"tip_travel", "mm", "distance of the tip from its start", [](I i) { return i.tip_travel_mm; }},
-    {"angular_depth", "deg", "angle swept by the tip about the modiolar axis since the start (round window)",
-     [](I i) { return i.angular_depth_deg; }},
-    {"outside_deflection", "mm", "largest distance off the insertion axis of the implant outside the cochlea",
-     [](I i) { return i.outside_deflection_mm; }},
-    {"tip_turn", "deg", "tip tangent against the tangent fold_length_mm behind it", [](I i) { return i.tip_turn_deg; }},
-    {"residual", "1", "relative out-of-balance force at acceptance", [](I i) { return i.residual; }},
-    {"force_balance", "1", "|tool reaction + wall forces| / largest force: global force balance",
-     [](I i) { return i.force_balance; }},
-    {"moment_balance", "1", "the same for moments, over force x length", [](I i) { return i.moment_balance; }},
-    {"max_penetration", "mm", "deepest penetration of a collision point", [](I i) { return i.max_penetration_mm; }},
-    {"guide_force", "mN", "magnitude of the tool's guide tube's lateral force on the implant",
-     [](I i) { return 1e3 * i.guide_force_N; }},
-    {"time_step", "s", "length of the time step (0 for an equilibrium)", [](I i) { return i.time_step_s; }},
-    {"kinetic_energy", "mJ", "the implant's kinetic energy after the time step (N mm)",
-     [](I i) { return i.kinetic_energy_mJ; }},
-    {"input_work", "mJ", "the tool's work on the implant since the start, trapezoid over the increments (N mm)",
-     [](I i) { return i.input_work_mJ; }},
-    {"stored_energy", "mJ",
-     "energy the implant, the guide and the membrane hold beyond the start's, strain and kinetic (N mm): at most "
-     "input_work, the rest went to friction and damping",
-     [](I i) { return i.stored_energy_mJ; }},
-};
 const Column<int> kCountColumns[] = {
     {"contacts", "1", "contacts carrying a force", [](I i) { return i.contacts; }},
     {"newton_iterations", "1", "Newton iterations of the increment's last solve", [](I i) { return i.newton_iterations; }},
@@ -114,9 +67,27 @@ void write_column(h5::Writer& out, const Column<T>& c, const std::vector<Inserti
   }
 }
 
+/// Writes one scalar quantity of every increment.
+void write_quantity(h5::Writer& out, const IncrementQuantity& q, const std::vector<InsertionIncrement>& increments) {
+  std::vector<double> values;
+  values.reserve(increments.size());
+  for (const InsertionIncrement& i : increments) values.push_back(q.value(i));
+  put(out, "/insertion/" + std::string(q.name), values, std::string(q.units), std::string(q.description));
+}
+
+/// /insertion/membrane_*: the membrane's series, written only when the scene has a membrane.
+void write_membrane_increments(h5::Writer& out, const std::vector<InsertionIncrement>& increments) {
+  for (const IncrementQuantity& q : increment_quantities())
+    if (q.membrane_only) write_quantity(out, q, increments);
+  std::vector<int> contacts;
+  for (const InsertionIncrement& i : increments) contacts.push_back(i.membrane_contacts);
+  put(out, "/insertion/membrane_contacts", contacts, "1", "membrane contacts carrying a force");
+}
+
 /// /insertion/*: one row per accepted push increment.
 void write_increments(h5::Writer& out, const std::vector<InsertionIncrement>& increments) {
-  for (const auto& c : kScalarColumns) write_column(out, c, increments);
+  for (const IncrementQuantity& q : increment_quantities())
+    if (!q.membrane_only) write_quantity(out, q, increments);
   for (const auto& c : kCountColumns) write_column(out, c, increments);
   for (const auto& c : kVectorColumns) write_column(out, c, increments);
 }
@@ -161,21 +132,18 @@ void write_stability(h5::Writer& out, const ContactStaticResult& solve, double t
 void write_summary(h5::Writer& out, const InsertionResult& r) {
   out.write_attribute("/insertion", "status", std::string(status_name(r.status)));
   out.write_attribute("/insertion", "reason", r.reason);
-  out.write_attribute("/insertion", "decided_at_depth_mm", r.decided_at_depth_mm);
-  out.write_attribute("/insertion", "depth_mm", r.depth_mm);
-  out.write_attribute("/insertion", "angular_depth_deg", r.angular_depth_deg);
-  out.write_attribute("/insertion", "peak_insertion_force_mN", 1e3 * r.peak_insertion_force_N);
-  out.write_attribute("/insertion", "peak_wall_force_mN", 1e3 * r.peak_wall_force_N);
   out.write_attribute("/insertion", "has_membrane", static_cast<int>(r.has_membrane));
+  // Beyond its thickness a real membrane stiffens by stretching: the linear shell's forces there
+  // are flagged (membrane_beyond_linear_increments), not trusted.
+  for (const SummaryQuantity& q : summary_quantities()) {
+    if (q.membrane_only && !r.has_membrane) continue;
+    const std::string name(q.name);
+    if (q.count)
+      out.write_attribute("/insertion", name, static_cast<std::int64_t>(q.value(r)));
+    else
+      out.write_attribute("/insertion", name, q.value(r));
+  }
   if (r.has_membrane) {
-    out.write_attribute("/insertion", "peak_membrane_force_mN", 1e3 * r.peak_membrane_force_N);
-    out.write_attribute("/insertion", "peak_membrane_contact_force_mN", 1e3 * r.peak_membrane_contact_force_N);
-    out.write_attribute("/insertion", "max_membrane_deflection_um", 1e3 * r.max_membrane_deflection_mm);
-    out.write_attribute("/insertion", "max_membrane_stress_kPa", 1e3 * r.max_membrane_stress_MPa);
-    // Beyond its thickness a real membrane stiffens by stretching: the linear shell's forces there
-    // are flagged, not trusted.
-    out.write_attribute("/insertion", "membrane_beyond_linear_increments",
-                        static_cast<std::int64_t>(r.membrane_beyond_linear_increments));
     const MembraneCounters& c = r.solve.membrane_counters;
     out.write_attribute("/insertion", "membrane_idle_increments", static_cast<std::int64_t>(c.idle_steps));
     out.write_attribute("/insertion", "membrane_active_increments", static_cast<std::int64_t>(c.active_steps));

@@ -3,6 +3,8 @@
 
 #include "studies/runner/run_record.hpp"
 
+#include "studies/io/run_quantities.hpp"
+
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -10,44 +12,51 @@
 
 namespace cisim {
 
+namespace {
+
+/// The per-increment quantity (run_quantities.hpp) each trace field is, in TraceField order.
+constexpr std::array<std::string_view, kTraceFields> kTraceQuantities{
+    "depth",    "time",          "insertion_force", "wall_normal_force", "wall_friction_force", "angular_depth",
+    "residual", "force_balance", "max_penetration", "membrane_force",    "membrane_max_stress"};
+
+/// The study's own summary scalars, after the run's (summary_quantities()).
+constexpr std::array<FieldInfo, 3> kStudySummaryFields{{
+    {"tool_angle_deg", "deg", "insertion angle of this run (the design value, tilted by the repetition)"},
+    {"tool_azimuth_deg", "deg", "insertion azimuth of this run (the design value, tilted by the repetition)"},
+    {"wall_time_s", "s", "wall-clock time of the run (differs between reruns; nothing else does)"},
+}};
+static_assert(summary_tool_angle_deg + kStudySummaryFields.size() == kSummaryFields);
+
+}  // namespace
+
 const std::array<FieldInfo, kSummaryFields>& summary_fields() {
-  static const std::array<FieldInfo, kSummaryFields> fields{{
-      {"depth_mm", "mm", "tool advance reached"},
-      {"decided_at_depth_mm", "mm", "tool advance at which the outcome was decided"},
-      {"angular_depth_deg", "deg", "angle swept by the tip about the modiolar axis at the end"},
-      {"peak_insertion_force_mN", "mN", "largest axial reaction at the tool"},
-      {"peak_wall_force_mN", "mN", "largest sum of the walls' normal forces"},
-      {"peak_membrane_force_mN", "mN",
-       "largest sum of the basilar membrane's normal forces (NaN: no membrane in the scene)"},
-      {"peak_membrane_contact_force_mN", "mN",
-       "largest force of one basilar membrane contact, what rupture is judged on (NaN: no membrane)"},
-      {"max_membrane_deflection_um", "um", "largest displacement of the basilar membrane (NaN: no membrane)"},
-      {"max_membrane_stress_kPa", "kPa",
-       "largest von Mises stress of the basilar membrane, top or bottom surface (NaN: no membrane in the scene)"},
-      {"membrane_beyond_linear_increments", "1",
-       "increments in which the basilar membrane deflected more than its thickness, beyond the linear shell's "
-       "range: its forces there are flagged (NaN: no membrane)"},
-      {"tool_angle_deg", "deg", "insertion angle of this run (the design value, tilted by the repetition)"},
-      {"tool_azimuth_deg", "deg", "insertion azimuth of this run (the design value, tilted by the repetition)"},
-      {"wall_time_s", "s", "wall-clock time of the run (differs between reruns; nothing else does)"},
-  }};
+  static const std::array<FieldInfo, kSummaryFields> fields = [] {
+    std::array<FieldInfo, kSummaryFields> f{};
+    const auto run = summary_quantities();
+    if (run.size() != static_cast<std::size_t>(summary_tool_angle_deg))
+      throw std::logic_error("the summary fields do not match the run's summary quantities");
+    for (std::size_t i = 0; i < run.size(); ++i) f[i] = {run[i].name, run[i].units, run[i].description};
+    for (std::size_t i = 0; i < kStudySummaryFields.size(); ++i) f[run.size() + i] = kStudySummaryFields[i];
+    return f;
+  }();
   return fields;
 }
 
 const std::array<FieldInfo, kTraceFields>& trace_fields() {
-  static const std::array<FieldInfo, kTraceFields> fields{{
-      {"depth_mm", "mm", "tool advance"},
-      {"time_s", "s", "time at the tool's speed"},
-      {"insertion_force_mN", "mN", "axial reaction at the tool"},
-      {"wall_normal_force_mN", "mN", "sum of the walls' normal forces"},
-      {"wall_friction_force_mN", "mN", "sum of the walls' friction force magnitudes"},
-      {"angular_depth_deg", "deg", "angle swept by the tip about the modiolar axis"},
-      {"residual", "1", "Newton's final relative residual"},
-      {"force_balance", "1", "global force balance residual, relative"},
-      {"max_penetration_mm", "mm", "deepest penetration of a collision point into a wall"},
-      {"membrane_force_mN", "mN", "sum of the basilar membrane's normal forces (0 without a membrane)"},
-      {"membrane_max_stress_kPa", "kPa", "largest von Mises stress of the basilar membrane (0 without one)"},
-  }};
+  // The names carry the unit ("depth_mm"): a study's traces sit side by side in /runs/traces.
+  static const std::array<std::string, kTraceFields> names = [] {
+    std::array<std::string, kTraceFields> n;
+    for (int f = 0; f < kTraceFields; ++f) n[f] = name_with_units(increment_quantity(kTraceQuantities[f]));
+    return n;
+  }();
+  static const std::array<FieldInfo, kTraceFields> fields = [] {
+    std::array<FieldInfo, kTraceFields> f{};
+    for (int i = 0; i < kTraceFields; ++i) {
+      const IncrementQuantity& q = increment_quantity(kTraceQuantities[i]);
+      f[i] = {names[i], q.units, q.description};
+    }
+    return f;
+  }();
   return fields;
 }
 
@@ -59,18 +68,10 @@ RunRecord make_record(const RunPlan& plan, const BeamScene& scene, const Inserti
   r.failure_kind = result.solve.failure.kind;
   r.reason = result.reason;
   auto& s = r.summary;
-  s[summary_depth_mm] = result.depth_mm;
-  s[summary_decided_at_depth_mm] = result.decided_at_depth_mm;
-  s[summary_angular_depth_deg] = result.angular_depth_deg;
-  s[summary_peak_insertion_force_mN] = 1e3 * result.peak_insertion_force_N;
-  s[summary_peak_wall_force_mN] = 1e3 * result.peak_wall_force_N;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const bool m = result.has_membrane;
-  s[summary_peak_membrane_force_mN] = m ? 1e3 * result.peak_membrane_force_N : nan;
-  s[summary_peak_membrane_contact_force_mN] = m ? 1e3 * result.peak_membrane_contact_force_N : nan;
-  s[summary_max_membrane_deflection_um] = m ? 1e3 * result.max_membrane_deflection_mm : nan;
-  s[summary_max_membrane_stress_kPa] = m ? 1e3 * result.max_membrane_stress_MPa : nan;
-  s[summary_membrane_beyond_linear_increments] = m ? static_cast<double>(result.membrane_beyond_linear_increments) : nan;
+  const auto run = summary_quantities();
+  for (std::size_t f = 0; f < run.size(); ++f)
+    s[f] = run[f].membrane_only && !result.has_membrane ? nan : run[f].value(result);
   s[summary_tool_angle_deg] = scene.insertion.angle_deg;
   s[summary_tool_azimuth_deg] = scene.insertion.azimuth_deg;
   s[summary_wall_time_s] = wall_time_s;
@@ -78,18 +79,10 @@ RunRecord make_record(const RunPlan& plan, const BeamScene& scene, const Inserti
   const std::size_t n = result.increments.size();
   for (auto& v : t.values) v.reserve(n);
   t.tip_position_mm.reserve(3 * n);
+  std::array<const IncrementQuantity*, kTraceFields> quantity{};
+  for (int f = 0; f < kTraceFields; ++f) quantity[f] = &increment_quantity(kTraceQuantities[f]);
   for (const InsertionIncrement& inc : result.increments) {
-    t.values[trace_depth_mm].push_back(inc.depth_mm);
-    t.values[trace_time_s].push_back(inc.time_s);
-    t.values[trace_insertion_force_mN].push_back(1e3 * inc.insertion_force_N);
-    t.values[trace_wall_normal_force_mN].push_back(1e3 * inc.wall_normal_force_N);
-    t.values[trace_wall_friction_force_mN].push_back(1e3 * inc.wall_friction_force_N);
-    t.values[trace_angular_depth_deg].push_back(inc.angular_depth_deg);
-    t.values[trace_residual].push_back(inc.residual);
-    t.values[trace_force_balance].push_back(inc.force_balance);
-    t.values[trace_max_penetration_mm].push_back(inc.max_penetration_mm);
-    t.values[trace_membrane_force_mN].push_back(1e3 * inc.membrane_force_N);
-    t.values[trace_membrane_max_stress_kPa].push_back(1e3 * inc.membrane_max_stress_MPa);
+    for (int f = 0; f < kTraceFields; ++f) t.values[f].push_back(quantity[f]->value(inc));  // 0 with no membrane
     t.contacts.push_back(inc.contacts);
     t.newton_iterations.push_back(inc.newton_iterations);
     t.tip_position_mm.insert(t.tip_position_mm.end(), {inc.tip_position_mm.x(), inc.tip_position_mm.y(), inc.tip_position_mm.z()});
