@@ -35,6 +35,7 @@ add_executable(cisim_tests
   kernels/test_shell_element.cpp
   engine/scene/test_scene_toml.cpp
   engine/scene/test_scene_units.cpp
+  engine/scene/test_scene_keys.cpp
   engine/beam/test_static_solver.cpp
   engine/beam/test_beam_model.cpp
   engine/beam/test_inertia.cpp

@@ -450,7 +450,8 @@ Next accept_step(LoadStepping& s, const NewtonOutcome& o) {
                                     .energy = why == Implausibility::energy_excess,
                                     .stored_energy_mJ = rec.stored_energy_mJ - rec.initial_energy_mJ,
                                     .input_work_mJ = rec.input_work_mJ,
-                                    .energy_limit = kEnergyLimit};
+                                    .energy_limit = kEnergyLimit,
+                                    .last_attempt = {}};
     return Next::stop;
   }
   s.result.steps.push_back(rec);

@@ -23,7 +23,7 @@ struct SectionSpec {
   double diameter_end_mm = 0.0;    ///< at the end nearer the tip
   double youngs_modulus_MPa = 0.0;
   double poisson_ratio = 0.0;
-  double density_kg_m3 = 0.0;
+  double density_kg_m3 = 1100.0;  ///< silicone's (the file's default too: scene_keys.cpp)
   /// Rest curvature in the section's material frame (twist about d1, bending about d2, about d3).
   Eigen::Vector3d rest_curvature_1_mm = Eigen::Vector3d::Zero();
 };

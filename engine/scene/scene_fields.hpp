@@ -80,4 +80,19 @@ class Fields {
 Fields read_fields(const toml::table& table, std::span<const KeySpec> specs, const std::string& path,
                    const Source& src);
 
+/// Copies each member key's resolved value (engine units) into its member of `out`; an optional
+/// key left out leaves its member as it is (the table's reader decides).
+template <class T>
+void copy_members(const Fields& f, const std::vector<MemberKey<T>>& keys, T& out) {
+  for (const MemberKey<T>& k : keys) {
+    const std::string_view stem = k.spec.stem;
+    if (std::holds_alternative<std::monostate>(f.at(stem).value)) continue;
+    if (const auto* m = std::get_if<double T::*>(&k.member)) out.*(*m) = f.number(stem);
+    else if (const auto* i = std::get_if<int T::*>(&k.member)) out.*(*i) = f.integer(stem);
+    else if (const auto* v = std::get_if<Eigen::Vector3d T::*>(&k.member)) out.*(*v) = f.vector(stem);
+    else if (const auto* t = std::get_if<std::string T::*>(&k.member)) out.*(*t) = f.text(stem);
+    else if (const auto* b = std::get_if<bool T::*>(&k.member)) out.*(*b) = f.boolean(stem);
+  }
+}
+
 }  // namespace cisim::scene_detail

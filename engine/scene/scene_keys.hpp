@@ -4,7 +4,10 @@
 /// limits (engine units). The reader (scene_fields, scene_toml) checks a table against them.
 /// Internal to engine/scene.
 
+#include "engine/scene/scene.hpp"
 #include "engine/scene/scene_units.hpp"
+
+#include <Eigen/Core>
 
 #include <array>
 #include <climits>
@@ -57,6 +60,20 @@ struct KeySpec {
   Limit high = no_limit;
 };
 
+/// Where a key's value lives in its table's struct T, by the key's kind (Number: double,
+/// Integer: int, Vector3, Text, Bool).
+template <class T>
+using Member = std::variant<double T::*, int T::*, Eigen::Vector3d T::*, std::string T::*, bool T::*>;
+
+/// A key of a table that is read into T and printed from it as it is: its spec and its member.
+/// One line a key: the reader (scene_fields.hpp, copy_members) and the printer
+/// (scene_toml_write.cpp) both walk the list.
+template <class T>
+struct MemberKey {
+  KeySpec spec;
+  Member<T> member;
+};
+
 /// Integers land in C++ ints: cap them there unless a spec sets a tighter limit.
 constexpr Limit int_cap = at_most(static_cast<double>(INT_MAX));
 
@@ -75,18 +92,26 @@ const std::vector<KeySpec>& implant_specs();
 
 /// [[implant.sections]]
 const std::vector<KeySpec>& section_specs();
+/// ... with their members.
+const std::vector<MemberKey<SectionSpec>>& section_keys();
 
 /// [base]
 const std::vector<KeySpec>& base_specs();
 
 /// [load]
 const std::vector<KeySpec>& load_specs();
+/// ... with their members.
+const std::vector<MemberKey<LoadSpec>>& load_keys();
 
 /// [solver]
 const std::vector<KeySpec>& solver_specs();
+/// ... with their members.
+const std::vector<MemberKey<SolverSpec>>& solver_keys();
 
 /// [cochlea] keys of the built-in model (source = "parametric").
 const std::vector<KeySpec>& parametric_cochlea_specs();
+/// ... with their members.
+const std::vector<MemberKey<CochleaSpec>>& parametric_cochlea_keys();
 
 /// [cochlea] keys of meshes from files (source = "mesh"). The Optional ones are required with
 /// this source; read_cochlea checks, so that the other source may leave them out.
@@ -97,11 +122,17 @@ const std::vector<KeySpec>& cochlea_specs();
 
 /// [contact]
 const std::vector<KeySpec>& contact_specs();
+/// ... with their members.
+const std::vector<MemberKey<ContactSpec>>& contact_keys();
 
 /// [membrane]
 const std::vector<KeySpec>& membrane_specs();
+/// ... with their members.
+const std::vector<MemberKey<MembraneSpec>>& membrane_keys();
 
 /// [insertion]
 const std::vector<KeySpec>& insertion_specs();
+/// ... with their members.
+const std::vector<MemberKey<InsertionSpec>>& insertion_keys();
 
 }  // namespace cisim::scene_detail

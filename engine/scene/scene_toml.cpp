@@ -2,9 +2,11 @@
 /// @brief Reads scene files (TOML) into a validated BeamScene (the printer: scene_toml_write.cpp).
 ///
 /// Each table's keys are specs (scene_keys.hpp); one generic reader (scene_fields.hpp) checks a
-/// TOML table against them and resolves units and defaults. The per-table code here only copies
-/// the values into the scene structs and does the checks that involve several keys. A new key
-/// needs its spec, its copy here and its line in the printer (scene_toml_write.cpp).
+/// TOML table against them and resolves units and defaults. Most keys are member keys, a spec and
+/// the struct member it fills in one line: copy_members fills them and the printer prints them, so
+/// a new key of [[implant.sections]], [load], [solver], the parametric [cochlea], [contact],
+/// [membrane] or [insertion] is that one line. The code here does the rest: [base]'s and the mesh
+/// cochlea's directions (normalised), paths (resolved), and the checks that involve several keys.
 
 #include "engine/scene/scene.hpp"
 #include "engine/scene/scene_fields.hpp"
@@ -58,13 +60,8 @@ Eigen::Vector3d normalised(const Eigen::Vector3d& v) {
 SectionSpec read_section(const toml::table& table, const std::string& path, const Source& src) {
   const Fields f = read_fields(table, section_specs(), path, src);
   SectionSpec s;
-  s.length_mm = f.number("length");
-  s.diameter_start_mm = f.number("diameter_start");
-  s.diameter_end_mm = f.has("diameter_end") ? f.number("diameter_end") : s.diameter_start_mm;
-  s.youngs_modulus_MPa = f.number("youngs_modulus");
-  s.poisson_ratio = f.number("poisson_ratio");
-  s.density_kg_m3 = f.number("density");
-  s.rest_curvature_1_mm = f.vector("rest_curvature");
+  copy_members(f, section_keys(), s);
+  if (!f.has("diameter_end")) s.diameter_end_mm = s.diameter_start_mm;  // untapered
   return s;
 }
 
@@ -113,10 +110,7 @@ BaseSpec read_base(const toml::table& table, const Source& src) {
 LoadSpec read_load(const toml::table& table, const Source& src) {
   const Fields f = read_fields(table, load_specs(), "load", src);
   LoadSpec load;
-  load.tip_force_N = f.vector("tip_force");
-  load.tip_moment_N_mm = f.vector("tip_moment");
-  load.base_displacement_mm = f.vector("base_displacement");
-  load.steps = f.integer("steps");
+  copy_members(f, load_keys(), load);
   return load;
 }
 
@@ -124,21 +118,11 @@ LoadSpec read_load(const toml::table& table, const Source& src) {
 SolverSpec read_solver(const toml::table& table, const Source& src) {
   const Fields f = read_fields(table, solver_specs(), "solver", src);
   SolverSpec solver;
-  solver.residual_tolerance = f.number("residual_tolerance");
-  solver.increment_tolerance = f.number("increment_tolerance");
-  solver.max_iterations = f.integer("max_iterations");
-  solver.max_step_cuts = f.integer("max_step_cuts");
-  solver.newton_budget_per_step = f.integer("newton_budget_per_step");
-  solver.newton_budget_min = f.integer("newton_budget_min");
-  solver.dynamics = f.boolean("dynamics");
-  solver.stability_check = f.boolean("stability_check");
+  copy_members(f, solver_keys(), solver);
   if (solver.stability_check && !solver.dynamics) {
     const Field& check = f.at("stability_check");
     fail(src, check.at, check.key, "needs dynamics = true: an unstable equilibrium is left dynamically");
   }
-  solver.time_step_s = f.number("time_step");
-  solver.damping_time_s = f.number("damping_time");
-  solver.settle_speed_mm_s = f.number("settle_speed");
   return solver;
 }
 
@@ -274,24 +258,7 @@ CochleaSpec read_cochlea(const toml::table& table, const Source& src) {
   }
 
   if (!mesh) {
-    c.basal_diameter_mm = f.number("basal_diameter");
-    c.duct_length_mm = f.number("duct_length");
-    c.turns = f.number("turns");
-    c.height_mm = f.number("height");
-    c.flat_turns = f.number("flat_turns");
-    c.lumen_height_base_mm = f.number("lumen_height_base");
-    c.lumen_height_apex_mm = f.number("lumen_height_apex");
-    c.lumen_height_decay_deg = f.number("lumen_height_decay");
-    c.width_to_height = f.number("width_to_height");
-    c.ovoid = f.number("ovoid");
-    c.membrane_width_base_mm = f.number("membrane_width_base");
-    c.membrane_width_apex_mm = f.number("membrane_width_apex");
-    c.hook_length_mm = f.number("hook_length");
-    c.round_window_bone_mm = f.number("round_window_bone");
-    c.scale = f.number("scale");
-    c.segments_per_turn = f.integer("segments_per_turn");
-    c.segments_around = f.integer("segments_around");
-    c.membrane_segments_across = f.integer("membrane_segments_across");
+    copy_members(f, parametric_cochlea_keys(), c);
     check_parametric_cochlea(f, c, src);
     return c;
   }
@@ -328,13 +295,7 @@ CochleaSpec read_cochlea(const toml::table& table, const Source& src) {
 ContactSpec read_contact(const toml::table& table, const Source& src) {
   const Fields f = read_fields(table, contact_specs(), "contact", src);
   ContactSpec c;
-  c.friction = f.number("friction");
-  c.margin_mm = f.number("margin");
-  c.point_spacing = f.number("point_spacing");
-  c.tolerance = f.number("tolerance");
-  c.max_iterations = f.integer("max_iterations");
-  c.penetration_tolerance_mm = f.number("penetration_tolerance");
-  c.mode = f.text("mode");
+  copy_members(f, contact_keys(), c);
   if (std::find(contact_modes.begin(), contact_modes.end(), c.mode) == contact_modes.end()) {
     const Field& mode = f.at("mode");
     fail(src, mode.at, mode.key,
@@ -348,14 +309,7 @@ ContactSpec read_contact(const toml::table& table, const Source& src) {
 MembraneSpec read_membrane(const toml::table& table, const Source& src) {
   const Fields f = read_fields(table, membrane_specs(), "membrane", src);
   MembraneSpec m;
-  m.enabled = f.boolean("enabled");
-  m.thickness_mm = f.number("thickness");
-  m.youngs_modulus_MPa = f.number("youngs_modulus");
-  m.poisson_ratio = f.number("poisson_ratio");
-  m.drilling_factor = f.number("drilling_factor");
-  m.rupture_force_N = f.number("rupture_force");
-  m.rupture_stress_MPa = f.number("rupture_stress");
-  m.rupture_deflection_mm = f.number("rupture_deflection");
+  copy_members(f, membrane_keys(), m);
   return m;
 }
 
@@ -363,21 +317,7 @@ MembraneSpec read_membrane(const toml::table& table, const Source& src) {
 InsertionSpec read_insertion(const toml::table& table, const Source& src, double implant_length_mm) {
   const Fields f = read_fields(table, insertion_specs(), "insertion", src);
   InsertionSpec in;
-  in.angle_deg = f.number("angle");
-  in.azimuth_deg = f.number("azimuth");
-  in.target_depth_mm = f.number("target_depth");
-  in.step_mm = f.number("step");
-  in.speed_mm_s = f.number("speed");
-  in.start_gap_mm = f.number("start_gap");
-  in.force_limit_N = f.number("force_limit");
-  in.stall_window_mm = f.number("stall_window");
-  in.stall_fraction = f.number("stall_fraction");
-  in.buckle_deflection_mm = f.number("buckle_deflection");
-  in.fold_angle_deg = f.number("fold_angle");
-  in.fold_length_mm = f.number("fold_length");
-  in.guide = f.text("guide");
-  in.free_length_mm = f.number("free_length");
-  in.stop_rules = f.boolean("stop_rules");
+  copy_members(f, insertion_keys(), in);
   if (in.guide != "tube" && in.guide != "none") {
     const Field& guide = f.at("guide");
     fail(src, guide.at, guide.key, fmt::format("must be \"tube\" or \"none\", got \"{}\"", in.guide));
