@@ -15,11 +15,29 @@ namespace {
 using kernels::solve_dense_in_place;
 using kernels::solve_dense_without_unit_rows;
 
+/// Contact c's own scales, 1 / W_nn and 1 / mean(W_tt): Newton's map has the same zeros for any
+/// positive scales, and with each contact's own every row of the Jacobian is of order one, however
+/// far the compliances of the clamp's and the tip's contacts lie apart (the global mean of the
+/// residual leaves the stiff contacts' rows near zero and the soft ones' large).
+struct ContactScales {
+  double rho_n, rho_t;
+};
+ContactScales contact_scales(const ContactProblem& p, int c) {
+  const int k = p.rows_per_contact;
+  const long rows = p.rows();
+  const long i = static_cast<long>(k) * c;
+  const double* w = p.delassus_mm_per_N.data();
+  ContactScales s{1.0 / w[i * rows + i], 0.0};
+  if (k == 3) s.rho_t = 2.0 / (w[(i + 1) * rows + i + 1] + w[(i + 2) * rows + i + 2]);
+  return s;
+}
+
 /// The natural map phi(lambda) of every contact (see the header) into F, rows values.
-void natural_map(const ContactProblem& p, const ResidualScales& s, const double* l, const double* u, double* F) {
+void natural_map(const ContactProblem& p, const double* l, const double* u, double* F) {
   const int k = p.rows_per_contact;
   for (int c = 0; c < p.contacts; ++c) {
     const long i = static_cast<long>(k) * c;
+    const ContactScales s = contact_scales(p, c);
     // Fischer-Burmeister, a + b - sqrt(a^2 + b^2): zero exactly when min(a, b) is, and smooth
     // except where a = b = 0, so Newton's line search does not stall at the kinks of min.
     const double a = l[i], b = s.rho_n * u[i];
@@ -39,8 +57,7 @@ void natural_map(const ContactProblem& p, const ResidualScales& s, const double*
 }
 
 /// One element of the generalised Jacobian dphi/dlambda (rows x rows, row-major) at lambda, u.
-void natural_map_jacobian(const ContactProblem& p, const ResidualScales& s, const double* l, const double* u,
-                          double* J) {
+void natural_map_jacobian(const ContactProblem& p, const double* l, const double* u, double* J) {
   const int k = p.rows_per_contact;
   const int rows = p.rows();
   const double* w = p.delassus_mm_per_N.data();
@@ -57,6 +74,7 @@ void natural_map_jacobian(const ContactProblem& p, const ResidualScales& s, cons
   };
   for (int c = 0; c < p.contacts; ++c) {
     const long i = static_cast<long>(k) * c;
+    const ContactScales s = contact_scales(p, c);
     // d(a + b - |(a, b)|) = (1 - a / r) da + (1 - b / r) db, db = rho_n W_n dlambda.
     {
       const double a = l[i], b = s.rho_n * u[i], r = std::sqrt(a * a + b * b);
@@ -125,13 +143,21 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
   double* lu = ws.newton_displacement.data();
   std::copy(force, force + rows, l);
   std::copy(u, u + rows, lu);
-  natural_map(p, scales, l, lu, F);
+  natural_map(p, l, lu, F);
   double merit = squared_norm(F, rows);
   // Newton converges quadratically once it is close: go on past the tolerance, to the
   // round-off, so that the forces are as exact as the sweeps' exact polish makes them.
   const double target = 1e-4 * options.tolerance;
   int it = 0;
   double current_residual = residual;
+  // Non-monotone line search (Grippo, Lampariello and Lucidi 1986): a trial is judged against the
+  // largest merit of the last kMeritMemory iterates, not the last one. At a kink of the natural
+  // map (a contact between stick and slip, or opening) the full step overshoots it and raises the
+  // merit; a monotone search then crawls along the kink in steps of 1e-4. The best iterate is
+  // kept apart, so nothing worse is ever returned.
+  constexpr int kMeritMemory = 4;
+  double merits[kMeritMemory];
+  std::fill(merits, merits + kMeritMemory, merit);
   for (; it < options.newton_max_iterations && best_residual > target; ++it) {
     // Redundant contacts (points a radius apart on one facet, or the planes of a crease) share
     // their load in no unique way and make J singular. A diagonal shift proportional to the
@@ -143,9 +169,9 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
     for (int attempt = 0; attempt <= options.newton_shift_retries && !accepted; ++attempt) {
       if (attempt > 0) {
         shift = std::max(100.0 * shift, 1e-6);
-        natural_map(p, scales, l, lu, F);  // the failed line search left a trial's phi in F
+        natural_map(p, l, lu, F);  // the failed line search left a trial's phi in F
       }
-      natural_map_jacobian(p, scales, l, lu, J);
+      natural_map_jacobian(p, l, lu, J);
       double largest = 0.0;
       for (int r = 0; r < rows; ++r) largest = std::max(largest, std::abs(J[static_cast<long>(r) * rows + r]));
       for (int r = 0; r < rows; ++r) J[static_cast<long>(r) * rows + r] += std::max(1e-13 * largest, shift);
@@ -155,9 +181,10 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
       for (int back = 0; back < 30; ++back, t *= 0.5) {
         for (int r = 0; r < rows; ++r) trial[r] = l[r] + t * step[r];
         displacement_into(p, trial, trial_u);
-        natural_map(p, scales, trial, trial_u, F);
+        natural_map(p, trial, trial_u, F);
         trial_merit = squared_norm(F, rows);
-        if (std::isfinite(trial_merit) && trial_merit <= (1.0 - 1e-4 * t) * merit) {
+        const double reference = *std::max_element(merits, merits + kMeritMemory);
+        if (std::isfinite(trial_merit) && trial_merit <= (1.0 - 1e-4 * t) * reference) {
           accepted = true;
           break;
         }
@@ -167,6 +194,7 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
     std::copy(trial, trial + rows, l);
     std::copy(trial_u, trial_u + rows, lu);
     merit = trial_merit;
+    merits[(it + 1) % kMeritMemory] = merit;
     const double r = residual_with_scales(p, scales, l, lu, options.force_floor_N, nullptr);
     current_residual = r;
     if (r < best_residual) {

@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <numeric>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -93,6 +94,12 @@ TEST_CASE("cisim run with no scene runs the built-in insertion and records its o
   CHECK(depth.back() > 5.0);
   const auto force = h5.read("/insertion/insertion_force");
   CHECK(*std::max_element(force.begin(), force.end()) > 1.0);  // mN
+  // The contact Newton finishes its solves itself: the Gauss-Seidel sweeps, its fallback, are few.
+  // 28,071 over the run when Newton's line search was monotone and its scales global (it crawled
+  // along the kinks between stick and slip, results/pareto.md), 5,190 with each contact's own
+  // scales and the non-monotone search.
+  const auto sweeps = h5.read("/insertion/contact_sweeps");
+  CHECK(std::accumulate(sweeps.begin(), sweeps.end(), 0.0) < 10000.0);
   for (const char* path : {"/insertion/depth", "/insertion/insertion_force", "/insertion/wall_normal_force",
                            "/insertion/angular_depth", "/insertion/tip_position", "/insertion/force_balance",
                            "/insertion/residual", "/insertion/contacts", "/centreline/position"})
