@@ -25,6 +25,7 @@ add_library(cisim_engine
   contact/load_stepping.cpp
   contact/plausibility.cpp
   contact/coulomb_newton.cpp
+  contact/coulomb_newton_banded.cpp
   contact/coulomb_pgs.cpp
   contact/coulomb_polish.cpp
   contact/coulomb_residual.cpp

@@ -4,6 +4,7 @@ add_library(cisim_kernels
   block_tridiagonal_inverse.cpp
   block_tridiagonal_inertia.cpp
   dense_lu.cpp
+  banded_lu.cpp
   closest_point_triangle.cpp
   shell_element.cpp
 )

@@ -31,6 +31,7 @@ add_executable(cisim_tests
   kernels/test_block_tridiagonal_inertia.cpp
   kernels/test_closest_point_triangle.cpp
   kernels/test_dense_lu.cpp
+  kernels/test_banded_lu.cpp
   fuzz/test_fuzz_regressions.cpp
   kernels/test_shell_element.cpp
   engine/scene/test_scene_toml.cpp
@@ -45,6 +46,7 @@ add_executable(cisim_tests
   engine/contact/test_contact_squeeze.cpp
   engine/contact/test_energy_ledger.cpp
   engine/contact/test_coulomb_pgs.cpp
+  engine/contact/test_coulomb_newton_banded.cpp
   engine/contact/test_contact_static.cpp
   engine/contact/test_stability.cpp
   engine/contact/test_snap_off.cpp

@@ -2,7 +2,7 @@
 // (theta = 0, mu = 0.25, to 20 mm, through the tool's guide: complete, the calibrated 10 MPa array
 // of the README's "The built-in array"), the same insertion frictionless to 9 mm, and to 4 mm (before the tip meets a
 // wall: the cost of the free push); and SOFA BeamAdapter's scene (studies/scenes/, the shared
-// real wall) at mu = 0 and 0.3, both complete to 20 mm. Reported per insertion, with increments, ms per increment, the
+// real wall) at mu = 0 and 0.3, both complete to 20 mm; and the built-in insertion at 100 and 200 elements. Reported per insertion, with increments, ms per increment, the
 // solver work, and the split between equilibrium and dynamic increments (count and wall time).
 #include "engine/geometry/cochlea.hpp"
 #include "engine/geometry/surface_index.hpp"
@@ -77,6 +77,12 @@ void BM_SofaScene(benchmark::State& state, double friction) {
   run(state, scene);
 }
 
+/// The built-in insertion with `elements` beam elements (the default has 50): the contact solve's
+/// growth with the resolution (200 elements take the banded Newton step, coulomb_newton_banded.cpp).
+void BM_DefaultWithElements(benchmark::State& state) {
+  run(state, with(cisim::default_insertion_toml(), "elements", std::to_string(state.range(0))));
+}
+
 void BM_FrictionlessTo9mm(benchmark::State& state) {
   run(state, with(with(cisim::default_insertion_toml(), "friction", "0.0"), "target_depth_mm", "9.0"));
 }
@@ -88,6 +94,7 @@ void BM_FreePushTo4mm(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_DefaultInsertion)->Name("insertion/default_mu0.25")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_DefaultWithElements)->Name("insertion/default_elements")->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_FrictionlessTo9mm)->Name("insertion/mu0_to_9mm_complete")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreePushTo4mm)->Name("insertion/free_push_to_4mm")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SofaScene, mu0, 0.0)->Name("insertion/sofa_scene_mu0")->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -21,6 +21,31 @@ contact::PgsReport refused_report(std::string why) {
   return report;
 }
 
+/// W's structure for the problem of the contacts listed (problem order), or null when W is not
+/// C K^-1 C^T alone: no stiffness given, or a membrane contact (the shell's compliance joins W).
+const contact::DelassusStructure* problem_structure(ContactWorkspace& cw, std::span<const int> listed) {
+  if (!cw.delassus_stiffness) return nullptr;
+  const int s = static_cast<int>(listed.size());
+  for (int a = 0; a < s; ++a) {
+    const Contact& c = cw.contacts[listed[a]];
+    if (c.surface == ContactSurface::membrane) return nullptr;
+    cw.structure_node_a[a] = c.element - 1;  // beam node e is free node e - 1; node 0 is the clamp
+    cw.structure_node_b[a] = c.element;
+    cw.structure_weight_a[a] = node_weight(c, c.element);
+    cw.structure_weight_b[a] = node_weight(c, c.element + 1);
+    const Eigen::Matrix3d& f = cw.frames[listed[a]];
+    for (int r = 0; r < 3; ++r)
+      for (int q = 0; q < 3; ++q) cw.structure_frames[9 * static_cast<std::size_t>(a) + 3 * r + q] = f(r, q);
+  }
+  cw.structure = contact::DelassusStructure{cw.delassus_stiffness,
+                                            std::span<const int>(cw.structure_node_a.data(), s),
+                                            std::span<const int>(cw.structure_node_b.data(), s),
+                                            std::span<const double>(cw.structure_weight_a.data(), s),
+                                            std::span<const double>(cw.structure_weight_b.data(), s),
+                                            std::span<const double>(cw.structure_frames.data(), 9 * static_cast<std::size_t>(s))};
+  return &cw.structure;
+}
+
 /// Solves the sub-problem of the contacts in cw.active_set, warm-started from cw.force.
 contact::PgsReport solve_subset(ContactWorkspace& cw, int k, const contact::PgsOptions& options) {
   const int s = static_cast<int>(cw.active_set.size());
@@ -38,10 +63,11 @@ contact::PgsReport solve_subset(ContactWorkspace& cw, int k, const contact::PgsO
       }
     }
   }
-  const contact::ContactProblem problem{
+  contact::ContactProblem problem{
       s, k, std::span<const double>(cw.sub_delassus.data(), static_cast<std::size_t>(s) * k * s * k),
       std::span<const double>(cw.sub_free.data(), static_cast<std::size_t>(s) * k),
       std::span<const double>(cw.sub_friction.data(), s)};
+  problem.structure = problem_structure(cw, cw.active_set);
   if (std::string why = contact::problem_error(problem); !why.empty()) return refused_report(std::move(why));
   return contact::solve_contact_pgs(problem, options, std::span<double>(cw.sub_force.data(), static_cast<std::size_t>(s) * k),
                                     std::span<contact::ContactStatus>(cw.sub_status.data(), s), cw.pgs);
@@ -61,10 +87,13 @@ contact::PgsReport solve_iterate_contacts(ContactWorkspace& cw, int k, const con
   const int rows = m * k;
   auto solve_whole = [&] {
     delassus_all_columns(cw, k);
-    const contact::ContactProblem problem{
+    contact::ContactProblem problem{
         m, k, std::span<const double>(cw.delassus.data(), static_cast<std::size_t>(rows) * rows),
         std::span<const double>(cw.free_displacement.data(), static_cast<std::size_t>(rows)),
         std::span<const double>(cw.friction.data(), m)};
+    cw.all_contacts.resize(m);
+    for (int i = 0; i < m; ++i) cw.all_contacts[i] = i;
+    problem.structure = problem_structure(cw, cw.all_contacts);
     if (std::string why = contact::problem_error(problem); !why.empty()) return refused_report(std::move(why));
     return contact::solve_contact_pgs(problem, options, std::span<double>(cw.force.data(), static_cast<std::size_t>(rows)),
                                       std::span<contact::ContactStatus>(cw.status.data(), m), cw.pgs);

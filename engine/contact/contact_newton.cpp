@@ -353,7 +353,9 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
     contact::PgsOptions pgs = ctx.pgs;
     pgs.tolerance = contact_tolerance;
     pgs.refine_converged = true;  // a warm start that meets the tolerance still improves (no stall)
+    cw.delassus_stiffness = &ws.stiffness;  // the K of ws.factor, which made W: Newton's banded step
     report = solve_iterate_contacts(cw, k, pgs, 0.1 * ctx.spec.penetration_tolerance_mm, rounds);  // Signorini-Coulomb
+    cw.delassus_stiffness = nullptr;
     if (!report.refused.empty()) {
       // An indefinite tangent (a pushed implant near buckling) makes W lose definiteness.
       out.reason = fmt::format("the contact problem is not solvable by Gauss-Seidel: {}", report.refused);
@@ -393,6 +395,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
   // not hold) can throw the implant through a wall it has not seen. The clamp's move is allowed
   // on top because the predictor makes it unchecked anyway, and a wrapped rod dragged along by
   // its clamp needs it. The single-linearisation mode takes its one step whole.
+  out.last_update = scaled_increment(ws.increment, ctx.model.length_mm);
   const double turn = largest_rotation(ws.increment);
   double scale = turn > max_rotation_step_rad ? max_rotation_step_rad / turn : 1.0;
   const double move_mm = scale * largest_translation(ws.increment);
@@ -440,7 +443,24 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
     // Frictional Gauss-Seidel can stagnate just above its tolerance (Coulomb's law is not
     // associated): a solve that hit its cap within 10x the tolerance is accepted, and the step
     // record keeps contact_converged = false and the residual, so that the output shows it.
-    const bool balanced = check.residual <= ctx.solver.residual_tolerance;
+    // Or at the residual's rounding floor, which grows with the elements (the guide's and the
+    // axial stiffness times the rounding of the positions: 6e-7 of the bending force scale at 50
+    // elements, 1.3-1.6e-6 at 200, above the insertion's 1e-6, so that every 200-element
+    // insertion failed its first increment). There Newton's updates are rounding too, 1e-12 to
+    // 3e-11 of the length, and the residual wanders without a trend. Two signs, either one:
+    // Newton's last update moved nothing beyond rounding (the beam's own rule, static_solver.cpp),
+    // or three iterations have made no new low of the residual, within 10 times the tolerance,
+    // while updates stay below 1000 times the increment tolerance (a slow but real iteration
+    // moves the nodes far more, and the true tangent's step that follows it makes a new low).
+    const std::size_t n_history = history.size();
+    const bool no_progress = it >= 3 && out.last_update < 1e3 * ctx.solver.increment_tolerance &&
+                             check.residual <= 10.0 * ctx.solver.residual_tolerance &&
+                             check.residual >= std::min({history[n_history - 2], history[n_history - 3],
+                                                         history[n_history - 4]});
+    const bool at_rounding_floor = (out.last_update < ctx.solver.increment_tolerance &&
+                                    check.residual <= std::sqrt(ctx.solver.residual_tolerance)) ||
+                                   no_progress;
+    const bool balanced = check.residual <= ctx.solver.residual_tolerance || at_rounding_floor;
     const bool contact_ok = out.contact_converged || out.contact_residual <= 10.0 * ctx.spec.tolerance;
     if ((it > 0 || cw.contacts.empty()) && balanced && check.max_penetration_mm <= ctx.spec.penetration_tolerance_mm &&
         contact_ok) {

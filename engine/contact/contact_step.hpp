@@ -19,6 +19,7 @@
 #include "kernels/block_tridiagonal_inertia.hpp"
 #include "kernels/block_tridiagonal_inverse.hpp"
 
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -65,6 +66,12 @@ struct ContactWorkspace {
   std::vector<double> sub_delassus, sub_free, sub_friction, sub_force;
   std::vector<contact::ContactStatus> sub_status;
   contact::PgsWorkspace pgs;
+  /// W's structure for the solve's problem (DelassusStructure): the K whose factor made W (null
+  /// when none does this iterate), and per problem contact its nodes, weights and frame.
+  const kernels::BlockTridiagonal* delassus_stiffness = nullptr;
+  contact::DelassusStructure structure;
+  std::vector<int> structure_node_a, structure_node_b, all_contacts;
+  std::vector<double> structure_weight_a, structure_weight_b, structure_frames;
   std::vector<double> free_increment, contact_increment;
   /// The exact step for the states a stabilised solve found (exact_step_for_states): the true
   /// tangent's factor, its free update, and the stabilised solve's forces to fall back to.
@@ -125,6 +132,12 @@ struct ContactWorkspace {
     frames.resize(m);
     delassus_column_ready.resize(m);
     if (membrane) membrane_gap_shift.resize(m);
+    structure_node_a.resize(m);
+    all_contacts.reserve(m);
+    structure_node_b.resize(m);
+    structure_weight_a.resize(m);
+    structure_weight_b.resize(m);
+    structure_frames.resize(9 * static_cast<std::size_t>(m));
     pgs.reserve(m, 3);
   }
 };
@@ -142,6 +155,9 @@ struct NewtonOutcome {
   bool slow = false;              ///< the last iteration converged at a linear rate (see newton_with_contact)
   int exact_steps = 0;            ///< of them, those whose step came from the true tangent (exact_step_for_states)
   double relaxation = 1.0;        ///< the part of the update taken now
+  /// The last Newton update's size before any shortening (scaled_increment: translations over the
+  /// length, rotations in rad); infinite before the first.
+  double last_update = std::numeric_limits<double>::infinity();
   double residual = 0.0;
   int contact_iterations = 0;
   bool contact_converged = true;

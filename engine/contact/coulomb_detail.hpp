@@ -37,6 +37,24 @@ void displacement_into(const ContactProblem& p, const double* force, double* u);
 /// rounds; replaces force and u when it is feasible and lowers the residual.
 bool polish_active_set(const ContactProblem& p, const PgsOptions& options, const ResidualScales& scales,
                        double current_residual, double* force, double* u, PgsWorkspace& ws);
+/// Contact c's own scales of Newton's natural map: 1 / W_nn and 2 / (W_t1t1 + W_t2t2).
+struct ContactScales {
+  double rho_n, rho_t;
+};
+ContactScales contact_scales(const ContactProblem& p, int c);
+/// Contact c's part of one element of the natural map's generalised Jacobian: its k rows are
+/// A (e_c) + B W_c, with A and B k x k (row-major) and W_c the contact's k rows of W.
+void jacobian_blocks(const ContactProblem& p, int c, const double* l, const double* u, double* A, double* B);
+
+/// What banded_newton_step did.
+enum class BandedStep { solved, declined, singular };
+/// Newton's step J x = rhs (rhs in `step`, x out) through W's structure: the augmented system
+/// [K, -C^T; B C, A + shift] in node order, banded (coulomb_newton_banded.cpp). Declined when
+/// p has no structure, or, unless `forced`, when the dense LU of the coupled rows costs less.
+/// `shift` is added to J's diagonal as the dense step adds it.
+BandedStep banded_newton_step(const ContactProblem& p, const double* l, const double* u, double shift, bool forced,
+                              double* step, PgsWorkspace& ws);
+
 /// Semismooth Newton on phi(lambda) = 0 with an Armijo line search on |phi|^2. Replaces force and
 /// u by its best iterate when that lowers the residual; returns the iterations.
 int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const ResidualScales& scales, double* force,

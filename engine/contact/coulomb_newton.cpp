@@ -10,18 +10,11 @@
 #include <limits>
 
 namespace cisim::contact::detail {
-namespace {
 
-using kernels::solve_dense_in_place;
-using kernels::solve_dense_without_unit_rows;
-
-/// Contact c's own scales, 1 / W_nn and 1 / mean(W_tt): Newton's map has the same zeros for any
-/// positive scales, and with each contact's own every row of the Jacobian is of order one, however
-/// far the compliances of the clamp's and the tip's contacts lie apart (the global mean of the
-/// residual leaves the stiff contacts' rows near zero and the soft ones' large).
-struct ContactScales {
-  double rho_n, rho_t;
-};
+/// Each contact's own scales: Newton's map has the same zeros for any positive scales, and with
+/// each contact's own every row of the Jacobian is of order one, however far the compliances of
+/// the clamp's and the tip's contacts lie apart (the global mean of the residual leaves the stiff
+/// contacts' rows near zero and the soft ones' large).
 ContactScales contact_scales(const ContactProblem& p, int c) {
   const int k = p.rows_per_contact;
   const long rows = p.rows();
@@ -31,6 +24,48 @@ ContactScales contact_scales(const ContactProblem& p, int c) {
   if (k == 3) s.rho_t = 2.0 / (w[(i + 1) * rows + i + 1] + w[(i + 2) * rows + i + 2]);
   return s;
 }
+
+void jacobian_blocks(const ContactProblem& p, int c, const double* l, const double* u, double* A, double* B) {
+  const int k = p.rows_per_contact;
+  const long i = static_cast<long>(k) * c;
+  const ContactScales s = contact_scales(p, c);
+  std::fill(A, A + k * k, 0.0);
+  std::fill(B, B + k * k, 0.0);
+  {  // the normal row, as natural_map_jacobian's
+    const double a = l[i], b = s.rho_n * u[i], r = std::sqrt(a * a + b * b);
+    A[0] = r > 0.0 ? 1.0 - a / r : 1.0 - std::sqrt(0.5);
+    B[0] = (r > 0.0 ? 1.0 - b / r : 1.0 - std::sqrt(0.5)) * s.rho_n;
+  }
+  if (k == 1) return;
+  const double mu = p.friction[c];
+  const double radius = std::max(0.0, mu * l[i]);
+  const double z1 = l[i + 1] - s.rho_t * u[i + 1], z2 = l[i + 2] - s.rho_t * u[i + 2];
+  const double z_norm = norm2d(z1, z2);
+  if (z_norm <= radius && radius > 0.0) {  // stick
+    B[4] = B[8] = s.rho_t;
+    return;
+  }
+  if (!(radius > 0.0)) {  // no disk: unit rows
+    A[4] = A[8] = 1.0;
+    return;
+  }
+  const double h[2] = {z1 / z_norm, z2 / z_norm}, g = radius / z_norm;
+  const double P[2][2] = {{1.0 - h[0] * h[0], -h[0] * h[1]}, {-h[0] * h[1], 1.0 - h[1] * h[1]}};
+  for (int a = 0; a < 2; ++a) {  // slip
+    double* Ar = A + 3 * (1 + a);
+    double* Br = B + 3 * (1 + a);
+    Ar[0] = -mu * h[a];
+    for (int b = 0; b < 2; ++b) {
+      Br[1 + b] = g * P[a][b] * s.rho_t;
+      Ar[1 + b] = (a == b ? 1.0 : 0.0) - g * P[a][b];
+    }
+  }
+}
+
+namespace {
+
+using kernels::solve_dense_in_place;
+using kernels::solve_dense_without_unit_rows;
 
 /// The natural map phi(lambda) of every contact (see the header) into F, rows values.
 void natural_map(const ContactProblem& p, const double* l, const double* u, double* F) {
@@ -171,12 +206,19 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
         shift = std::max(100.0 * shift, 1e-6);
         natural_map(p, l, lu, F);  // the failed line search left a trial's phi in F
       }
-      natural_map_jacobian(p, l, lu, J);
-      double largest = 0.0;
-      for (int r = 0; r < rows; ++r) largest = std::max(largest, std::abs(J[static_cast<long>(r) * rows + r]));
-      for (int r = 0; r < rows; ++r) J[static_cast<long>(r) * rows + r] += std::max(1e-13 * largest, shift);
+      // The step through W's structure where it is cheaper (or the only one: no room for J),
+      // else the dense LU of the coupled rows.
       for (int r = 0; r < rows; ++r) step[r] = -F[r];
-      if (!solve_dense_without_unit_rows(J, step, rows, ws.newton_coupled_row.data())) break;
+      const bool no_dense = ws.newton_matrix.size() < static_cast<std::size_t>(rows) * rows;
+      const BandedStep banded = banded_newton_step(p, l, lu, shift, no_dense, step, ws);
+      if (banded == BandedStep::singular || (banded == BandedStep::declined && no_dense)) break;
+      if (banded == BandedStep::declined) {
+        natural_map_jacobian(p, l, lu, J);
+        double largest = 0.0;
+        for (int r = 0; r < rows; ++r) largest = std::max(largest, std::abs(J[static_cast<long>(r) * rows + r]));
+        for (int r = 0; r < rows; ++r) J[static_cast<long>(r) * rows + r] += std::max(1e-13 * largest, shift);
+        if (!solve_dense_without_unit_rows(J, step, rows, ws.newton_coupled_row.data())) break;
+      }
       double t = 1.0;
       for (int back = 0; back < 30; ++back, t *= 0.5) {
         for (int r = 0; r < rows; ++r) trial[r] = l[r] + t * step[r];

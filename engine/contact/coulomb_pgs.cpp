@@ -446,11 +446,14 @@ PgsReport solve_contact_pgs(const ContactProblem& problem, const PgsOptions& opt
   report.non_finite = std::isnan(report.residual);
   report.converged = !report.non_finite && report.residual <= options.tolerance;
   bool u_exact = true;
-  const bool newton = options.newton_max_iterations > 0 && rows <= options.newton_max_rows;
+  // With W's structure Newton's step is O(n) (banded_newton_step): Newton first at any size.
+  const bool newton =
+      options.newton_max_iterations > 0 && (rows <= options.newton_max_rows || problem.structure != nullptr);
   // Newton from the current forces (u exact), within the reserved capacity: no allocation.
   auto run_newton = [&] {
     const std::size_t r = static_cast<std::size_t>(rows);
-    workspace.newton_matrix.resize(r * r);
+    // Room for the dense Jacobian only where its LU may be taken (banded_newton_step otherwise).
+    workspace.newton_matrix.resize(rows <= options.newton_late_max_rows ? r * r : 0);
     workspace.newton_coupled_row.resize(r);
     for (auto* v : {&workspace.newton_residual, &workspace.newton_step, &workspace.newton_trial_force,
                     &workspace.newton_trial_displacement, &workspace.newton_best_force, &workspace.newton_force,

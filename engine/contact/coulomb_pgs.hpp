@@ -88,6 +88,8 @@
 /// PgsWorkspace, which grows only when it is smaller than the problem (reserve() it once for the
 /// largest contact count and it never allocates again).
 
+#include "kernels/block_tridiagonal.hpp"
+
 #include <cstdint>
 #include <span>
 #include <string>
@@ -102,6 +104,19 @@ enum class ContactStatus : std::uint8_t {
   slip,       ///< pressed, on the disk's boundary; also every pressed frictionless contact
 };
 
+/// Where W comes from, when it is W = C K^-1 C^T of a beam (no membrane contact in the problem):
+/// K block tridiagonal, 6 dofs a free node; contact c's rows of C are its frame's rows times its
+/// centreline point's weights on the translations of (at most) two consecutive free nodes. With
+/// it, Newton's step solves an augmented banded system in node order, O(n) instead of a dense
+/// O(rows^3) LU (coulomb_newton_banded.cpp). Every span has one entry a contact (frames 9, row-major).
+struct DelassusStructure {
+  const kernels::BlockTridiagonal* stiffness = nullptr;  ///< K, whose factor made W
+  std::span<const int> node_a;         ///< free node of the weight weight_a, -1 for the clamp
+  std::span<const int> node_b;         ///< free node of weight_b, node_a + 1
+  std::span<const double> weight_a, weight_b;
+  std::span<const double> frames;      ///< (n; t1; t2), 9 doubles a contact
+};
+
 /// Read-only view of one step's contact problem (nothing is copied).
 struct ContactProblem {
   int contacts = 0;                              ///< m
@@ -113,6 +128,8 @@ struct ContactProblem {
   /// itself when W is symmetric. Empty: W's columns are read with a stride of rows (slower for
   /// large m, same result bit for bit when W^T is W's exact transpose).
   std::span<const double> delassus_columns_mm_per_N = {};
+  /// Optional: W's structure, for Newton's steps in O(n) (null: the dense LU alone).
+  const DelassusStructure* structure = nullptr;
   /// Number of rows (unknowns).
   int rows() const { return contacts * rows_per_contact; }
 };
@@ -182,6 +199,10 @@ struct PgsWorkspace {
   std::vector<double> newton_force, newton_displacement, newton_residual, newton_step, newton_trial_force,
       newton_trial_displacement, newton_best_force;  ///< rows values each: iterate, its u, phi, step, ...
   std::vector<int> newton_coupled_row;  ///< the Jacobian's rows that are not unit rows (open contacts')
+  /// The banded Newton step's (coulomb_newton_banded.cpp): the augmented matrix in band storage,
+  /// its right-hand side, per row its unknown's position, per contact its Jacobian blocks.
+  std::vector<double> banded_matrix, banded_rhs, newton_blocks;
+  std::vector<int> banded_position, banded_anchor_start;
   /// Reserves room for problems up to this size, so that later solves never allocate.
   void reserve(int contacts, int rows_per_contact);
 };

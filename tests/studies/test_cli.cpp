@@ -529,6 +529,27 @@ TEST_CASE("An insertion scene that leaves the residual tolerance out runs (its d
   CHECK_THAT(h5.read_string_attribute("/", "scene"), Catch::Contains("residual_tolerance = 9.9999999999999995e-07"));
 }
 
+TEST_CASE("A 200-element insertion is not failed by its residual's rounding floor", "[cli][contact]") {
+  // The guide's and the axial stiffness leave a rounding floor in the out-of-balance force that
+  // grows with the elements: 1.4-1.6e-6 of the force scale at 200 elements, above the default
+  // 1e-6. Newton then wanders at the floor, and before the floor was recognised every 200-element
+  // insertion failed at 0.000 mm ("no dynamic step at load factor 4.9e-09"). Free of the walls,
+  // to 3 mm: every increment is the floor's.
+  TempDir dir;
+  write_example_scene(dir, "fine.toml", {{"elements", "200"}, {"target_depth_mm", "3.0"}});
+  std::string log;
+  CHECK(run_command("run fine.toml -o fine.h5", dir, &log) == 0);
+  INFO(log);
+  const cisim::h5::Reader h5(dir.file("fine.h5"));
+  CHECK(h5.read_string_attribute("/insertion", "status") == "complete");
+  const auto depth = h5.read("/insertion/depth");
+  REQUIRE(!depth.empty());
+  CHECK(depth.back() == Approx(3.0).margin(1e-9));
+  // Accepted at the floor, not far above it: every increment's residual within 10 x 1e-6.
+  const auto residual = h5.read("/insertion/residual");
+  CHECK(*std::max_element(residual.begin(), residual.end()) <= 1e-5);
+}
+
 TEST_CASE("An insertion whose solve creeps is failed by kind, with its numbers in the reason", "[cli][contact]") {
   // The built-in insertion with one Newton iteration an increment and no dynamics to fall back on:
   // once the array meets the wall every step is cut, and the load factor creeps.

@@ -430,13 +430,15 @@ TEST_CASE("a study's failed runs are drawn one picture a run, each repeated to t
 /// in stick-slip, moved (3 steps shortened in the second): blocked at 16.945 mm (16.944) with
 /// 100.00 mN (100.03) and at 15.247 mm (15.254) with 100.04 mN (101.02), peak wall force 201.8
 /// (202.8) and 154.7 mN (155.3). Then (0xe8a3d2eef03e8b79 before) the contact Newton's own scales
-/// per contact and its non-monotone line search (coulomb_newton.cpp; results/pareto.md, "A
-/// contact Newton that does not crawl"): every status stayed, the 6 aligned runs and 6 of the 20
-/// deg runs moved; peak push by at most 2.1 % (run 8, 20 deg mu 0.2: 62.32 to 61.06 mN), peak wall
-/// force by at most 6.6 % (run 11, 20 deg mu 0.6, stick-slip into the force limit: 154.7 to 164.9
-/// mN), the blocked runs' depths by at most 0.03 mm (run 9: 19.425 to 19.451 mm); the 6 runs at 80
-/// deg kept every bit. Update it only on purpose, saying why.
-constexpr std::uint64_t kBuiltinSliceHash = 0x8073143f5e1d0e11ull;
+/// per contact and its non-monotone line search (coulomb_newton.cpp), the residual's rounding floor
+/// recognised (contact_newton.cpp) and Newton's banded step where it is cheaper than the dense LU
+/// (coulomb_newton_banded.cpp; results/pareto.md, "A contact Newton that does not crawl" and
+/// "Newton's step through W's structure"): every status stayed; the 12 runs that reach the
+/// cochlea moved, peak push by at most 2.0 % (run 8, 20 deg mu 0.2: 62.32 to 61.06 mN), peak wall
+/// force by at most 6.6 % (run 10, 20 deg mu 0.45, stick-slip into the force limit: 201.8 to 215.1
+/// mN), the blocked runs' depths by at most 0.23 mm (run 10: 16.945 to 16.711 mm); the 6 runs at
+/// 80 deg kept every bit. Update it only on purpose, saying why.
+constexpr std::uint64_t kBuiltinSliceHash = 0x93310668cc4754f2ull;
 
 TEST_CASE("every run of the built-in study ends by a physical rule, none failed", "[studies][sweep][builtin]") {
   // Issue 15: "Every run of the built-in study either completes or ends by a physical rule", and
