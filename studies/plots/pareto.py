@@ -2,8 +2,8 @@
 """Run time against error, from a resolution study written by cisim (schema "cisim-study/1").
 
 Every run of the study is one insertion at one resolution (elements, push increment, tolerances).
-The reference is the finest run that did not fail: the most elements, the smallest increment,
-the tightest tolerance that some run met. Each run's errors are measured against it:
+The reference is the finest run that did not fail, knob by knob: the most elements, then the
+smallest increment, then the tightest tolerance that such a run met. Each run's errors are measured against it:
 
   peak_insertion   |P - P_ref| / P_ref, the peak insertion force
   peak_wall        the same for the peak wall force (the sum of the wall's normal forces)
@@ -75,17 +75,17 @@ def read_runs(path):
 
 
 def reference_of(runs, varied):
-    """The finest run that did not fail: the finest value of every varied knob among such runs (a
-    tolerance below the model's rounding floor fails every run, and is no reference)."""
+    """The finest run that did not fail, knob by knob in KNOBS' order: the most elements among such
+    runs, then among those the smallest increment, then the tightest tolerance (a tolerance below
+    the model's rounding floor fails its runs, and is no reference; at 200 elements 1e-8 does)."""
     ran = [r for r in runs if r["status"] != "failed"]
-    target = {}
-    for k in varied:
-        values = [r["params"][k] for r in ran]
-        target[k] = FINEST.get(k, min)(values)
-    for r in ran:
-        if all(r["params"][k] == target[k] for k in varied):
-            return r
-    sys.exit("the study has no run that did not fail at the finest value of every knob")
+    if not ran:
+        sys.exit("the study has no run that did not fail")
+    order = [k for k in KNOBS if k in varied] + [k for k in varied if k not in KNOBS]
+    for k in order:
+        best = FINEST.get(k, min)(r["params"][k] for r in ran)
+        ran = [r for r in ran if r["params"][k] == best]
+    return ran[0]
 
 
 def errors(run, ref):
