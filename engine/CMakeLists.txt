@@ -1,6 +1,8 @@
 add_library(cisim_engine
   scene/scene_toml.cpp
   scene/scene_toml_write.cpp
+  scene/scene_checks.cpp
+  scene/scene_paths.cpp
   scene/scene_keys.cpp
   scene/scene_fields.cpp
   scene/scene_units.cpp

@@ -37,6 +37,8 @@ add_executable(cisim_tests
   engine/scene/test_scene_toml.cpp
   engine/scene/test_scene_units.cpp
   engine/scene/test_scene_keys.cpp
+  engine/scene/test_scene_paths.cpp
+  engine/scene/test_scene_checks.cpp
   engine/beam/test_static_solver.cpp
   engine/beam/test_beam_model.cpp
   engine/beam/test_inertia.cpp

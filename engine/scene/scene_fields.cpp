@@ -234,6 +234,14 @@ Value read_value(const toml::node& node, const KeySpec& spec, const Unit* unit, 
 
 }  // namespace
 
+std::optional<std::string> range_problem(const KeySpec& spec, double x) {
+  if (std::isfinite(x) && within(spec, x)) return std::nullopt;
+  const auto units = units_of(spec.dim);
+  const Unit* unit = units.empty() ? nullptr : &units.front();
+  if (!std::isfinite(x)) return fmt::format("must be a finite number, got {}", x);
+  return fmt::format("must be {}, got {}", describe_range(spec, unit), x);
+}
+
 /// Checks a TOML table against its specs and resolves every key (unit conversion, defaults).
 Fields read_fields(const toml::table& table, std::span<const KeySpec> specs,
                    const std::string& path, const Source& src) {

@@ -11,6 +11,7 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -75,6 +76,9 @@ class Fields {
   }
   std::map<std::string_view, Field> by_stem_;
 };
+
+/// Why x (engine units) is refused by the spec's limits ("must be > 0 mm, got -3"), if it is.
+std::optional<std::string> range_problem(const KeySpec& spec, double x);
 
 /// Checks a TOML table against its specs and resolves every key (unit conversion, defaults).
 Fields read_fields(const toml::table& table, std::span<const KeySpec> specs, const std::string& path,

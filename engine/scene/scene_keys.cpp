@@ -35,12 +35,20 @@ const std::vector<KeySpec>& root_specs() {
 }
 
 /// [implant]
-const std::vector<KeySpec>& implant_specs() {
-  static const std::vector<KeySpec> specs{
-      {"elements", Kind::Integer, Dimension::None, Presence::Required, {}, at_least(1),
-       at_most(100000)},
-      {"sections", Kind::TableArray, Dimension::None, Presence::Required},
+const std::vector<MemberKey<ImplantSpec>>& implant_keys() {
+  static const std::vector<MemberKey<ImplantSpec>> keys{
+      {{"elements", Kind::Integer, Dimension::None, Presence::Required, {}, at_least(1),
+       at_most(100000)}, &ImplantSpec::elements},
   };
+  return keys;
+}
+
+const std::vector<KeySpec>& implant_specs() {
+  static const std::vector<KeySpec> specs = [] {
+    std::vector<KeySpec> all = specs_of(implant_keys());
+    all.push_back({"sections", Kind::TableArray, Dimension::None, Presence::Required});
+    return all;
+  }();
   return specs;
 }
 
@@ -68,12 +76,17 @@ const std::vector<KeySpec>& section_specs() {
 }
 
 /// [base]
-const std::vector<KeySpec>& base_specs() {
-  static const std::vector<KeySpec> specs{
-      {"position", Kind::Vector3, Dimension::Length, Presence::Default, Vec3{0, 0, 0}},
-      {"axis", Kind::Vector3, Dimension::None, Presence::Default, Vec3{1, 0, 0}},
-      {"normal", Kind::Vector3, Dimension::None, Presence::Default, Vec3{0, 1, 0}},
+const std::vector<MemberKey<BaseSpec>>& base_keys() {
+  static const std::vector<MemberKey<BaseSpec>> keys{
+      {{"position", Kind::Vector3, Dimension::Length, Presence::Default, Vec3{0, 0, 0}}, &BaseSpec::position_mm},
+      {{"axis", Kind::Vector3, Dimension::None, Presence::Default, Vec3{1, 0, 0}}, &BaseSpec::axis},
+      {{"normal", Kind::Vector3, Dimension::None, Presence::Default, Vec3{0, 1, 0}}, &BaseSpec::normal},
   };
+  return keys;
+}
+
+const std::vector<KeySpec>& base_specs() {
+  static const std::vector<KeySpec> specs = specs_of(base_keys());
   return specs;
 }
 
@@ -186,31 +199,51 @@ const std::vector<KeySpec>& parametric_cochlea_specs() {
 
 /// [cochlea] keys of meshes from files (source = "mesh"). The Optional ones are required with
 /// this source; read_cochlea checks, so that the other source may leave them out.
-const std::vector<KeySpec>& mesh_cochlea_specs() {
+const std::vector<MemberKey<CochleaSpec>>& mesh_cochlea_keys() {
   const CochleaSpec& d = cochlea_defaults();
-  static const std::vector<KeySpec> specs{
-      {"wall_mesh", Kind::Text, Dimension::None, Presence::Optional},
-      {"membrane_mesh", Kind::Text, Dimension::None, Presence::Optional},
-      {"mesh_scale", Kind::Number, Dimension::None, Presence::Default, d.mesh_scale, above(0)},
-      {"mesh_rotation_axis", Kind::Vector3, Dimension::None, Presence::Default,
-       vec3(d.mesh_rotation_axis)},
-      {"mesh_rotation", Kind::Number, Dimension::Angle, Presence::Default, d.mesh_rotation_deg},
-      {"mesh_translation", Kind::Vector3, Dimension::Length, Presence::Default,
-       vec3(d.mesh_translation_mm)},
-      {"flip_winding", Kind::Bool, Dimension::None, Presence::Default, d.flip_winding},
-      {"entry_point", Kind::Vector3, Dimension::Length, Presence::Optional},
-      {"entry_tangent", Kind::Vector3, Dimension::None, Presence::Optional},
-      {"modiolar_axis", Kind::Vector3, Dimension::None, Presence::Default, vec3(d.modiolar_axis)},
-      {"modiolus_point", Kind::Vector3, Dimension::Length, Presence::Default, vec3(d.modiolus_point_mm)},
+  static const std::vector<MemberKey<CochleaSpec>> keys{
+      {{"wall_mesh", Kind::Text, Dimension::None, Presence::Optional}, &CochleaSpec::wall_mesh},
+      {{"membrane_mesh", Kind::Text, Dimension::None, Presence::Optional}, &CochleaSpec::membrane_mesh},
+      {{"mesh_scale", Kind::Number, Dimension::None, Presence::Default, d.mesh_scale, above(0)}, &CochleaSpec::mesh_scale},
+      {{"mesh_rotation_axis", Kind::Vector3, Dimension::None, Presence::Default, vec3(d.mesh_rotation_axis)}, &CochleaSpec::mesh_rotation_axis},
+      {{"mesh_rotation", Kind::Number, Dimension::Angle, Presence::Default, d.mesh_rotation_deg}, &CochleaSpec::mesh_rotation_deg},
+      {{"mesh_translation", Kind::Vector3, Dimension::Length, Presence::Default, vec3(d.mesh_translation_mm)}, &CochleaSpec::mesh_translation_mm},
+      {{"flip_winding", Kind::Bool, Dimension::None, Presence::Default, d.flip_winding}, &CochleaSpec::flip_winding},
+      {{"entry_point", Kind::Vector3, Dimension::Length, Presence::Optional}, &CochleaSpec::entry_point_mm},
+      {{"entry_tangent", Kind::Vector3, Dimension::None, Presence::Optional}, &CochleaSpec::entry_tangent},
+      {{"modiolar_axis", Kind::Vector3, Dimension::None, Presence::Default, vec3(d.modiolar_axis)}, &CochleaSpec::modiolar_axis},
+      {{"modiolus_point", Kind::Vector3, Dimension::Length, Presence::Default, vec3(d.modiolus_point_mm)}, &CochleaSpec::modiolus_point_mm},
   };
+  return keys;
+}
+
+const std::vector<KeySpec>& mesh_cochlea_specs() {
+  static const std::vector<KeySpec> specs = specs_of(mesh_cochlea_keys());
   return specs;
+}
+
+/// [cochlea]'s first key, whichever the source.
+const MemberKey<CochleaSpec>& cochlea_source_key() {
+  static const MemberKey<CochleaSpec> key{
+      {"source", Kind::Text, Dimension::None, Presence::Default, cochlea_defaults().source}, &CochleaSpec::source};
+  return key;
+}
+
+const std::vector<MemberKey<CochleaSpec>>& cochlea_keys_of(std::string_view source) {
+  auto with_source = [](const std::vector<MemberKey<CochleaSpec>>& rest) {
+    std::vector<MemberKey<CochleaSpec>> all{cochlea_source_key()};
+    all.insert(all.end(), rest.begin(), rest.end());
+    return all;
+  };
+  static const std::vector<MemberKey<CochleaSpec>> mesh = with_source(mesh_cochlea_keys());
+  static const std::vector<MemberKey<CochleaSpec>> parametric = with_source(parametric_cochlea_keys());
+  return source == "mesh" ? mesh : parametric;
 }
 
 /// [cochlea]: its source, then the keys of both sources (read_cochlea refuses the other one's).
 const std::vector<KeySpec>& cochlea_specs() {
   static const std::vector<KeySpec> specs = [] {
-    std::vector<KeySpec> all{
-        {"source", Kind::Text, Dimension::None, Presence::Default, cochlea_defaults().source}};
+    std::vector<KeySpec> all{cochlea_source_key().spec};
     for (const auto* part : {&parametric_cochlea_specs(), &mesh_cochlea_specs()})
       all.insert(all.end(), part->begin(), part->end());
     return all;

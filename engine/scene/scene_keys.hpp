@@ -89,6 +89,8 @@ const std::vector<KeySpec>& root_specs();
 
 /// [implant]
 const std::vector<KeySpec>& implant_specs();
+/// ... its member keys (the sections are a table array, read apart).
+const std::vector<MemberKey<ImplantSpec>>& implant_keys();
 
 /// [[implant.sections]]
 const std::vector<KeySpec>& section_specs();
@@ -97,6 +99,8 @@ const std::vector<MemberKey<SectionSpec>>& section_keys();
 
 /// [base]
 const std::vector<KeySpec>& base_specs();
+/// ... with their members (read_base normalises the directions after the copy).
+const std::vector<MemberKey<BaseSpec>>& base_keys();
 
 /// [load]
 const std::vector<KeySpec>& load_specs();
@@ -116,6 +120,12 @@ const std::vector<MemberKey<CochleaSpec>>& parametric_cochlea_keys();
 /// [cochlea] keys of meshes from files (source = "mesh"). The Optional ones are required with
 /// this source; read_cochlea checks, so that the other source may leave them out.
 const std::vector<KeySpec>& mesh_cochlea_specs();
+/// ... with their members (read_cochlea resolves the paths and normalises the directions after
+/// the copy).
+const std::vector<MemberKey<CochleaSpec>>& mesh_cochlea_keys();
+
+/// The whole [cochlea] table of one source, as printed: source, then that source's member keys.
+const std::vector<MemberKey<CochleaSpec>>& cochlea_keys_of(std::string_view source);
 
 /// [cochlea]: its source, then the keys of both sources (read_cochlea refuses the other one's).
 const std::vector<KeySpec>& cochlea_specs();
@@ -134,5 +144,29 @@ const std::vector<MemberKey<MembraneSpec>>& membrane_keys();
 const std::vector<KeySpec>& insertion_specs();
 /// ... with their members.
 const std::vector<MemberKey<InsertionSpec>>& insertion_keys();
+
+/// Calls visit(header, path, object, keys) for each table a scene's file holds, in the order
+/// to_toml prints them: `header` as printed ("[implant]", "[[implant.sections]]"), `path` as a
+/// study names the table's keys ("implant", "implant.sections[0]"), `object` the struct the keys
+/// fill. Scene is BeamScene, const or not. The printer and the study's key paths both walk it.
+template <class Scene, class Visit>
+void for_each_table(Scene& scene, Visit&& visit) {
+  visit("[implant]", std::string("implant"), scene.implant, implant_keys());
+  for (std::size_t i = 0; i < scene.implant.sections.size(); ++i)
+    visit("[[implant.sections]]", "implant.sections[" + std::to_string(i) + "]", scene.implant.sections[i],
+          section_keys());
+  if (!scene.has_insertion) {  // an insertion sets the tool's pose and push itself
+    visit("[base]", std::string("base"), scene.base, base_keys());
+    visit("[load]", std::string("load"), scene.load, load_keys());
+  }
+  visit("[solver]", std::string("solver"), scene.solver, solver_keys());
+  if (scene.has_cochlea)
+    visit("[cochlea]", std::string("cochlea"), scene.cochlea, cochlea_keys_of(scene.cochlea.source));
+  if (scene.has_contact) visit("[contact]", std::string("contact"), scene.contact, contact_keys());
+  // The membrane's table where there is a membrane to set (has_membrane, but enabled or not).
+  if (scene.has_contact && (scene.cochlea.source != "mesh" || !scene.cochlea.membrane_mesh.empty()))
+    visit("[membrane]", std::string("membrane"), scene.membrane, membrane_keys());
+  if (scene.has_insertion) visit("[insertion]", std::string("insertion"), scene.insertion, insertion_keys());
+}
 
 }  // namespace cisim::scene_detail

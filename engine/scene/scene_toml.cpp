@@ -4,11 +4,11 @@
 /// Each table's keys are specs (scene_keys.hpp); one generic reader (scene_fields.hpp) checks a
 /// TOML table against them and resolves units and defaults. Most keys are member keys, a spec and
 /// the struct member it fills in one line: copy_members fills them and the printer prints them, so
-/// a new key of [[implant.sections]], [load], [solver], the parametric [cochlea], [contact],
-/// [membrane] or [insertion] is that one line. The code here does the rest: [base]'s and the mesh
+/// a new key of any table is that one line. The code here does the rest: [base]'s and the mesh
 /// cochlea's directions (normalised), paths (resolved), and the checks that involve several keys.
 
 #include "engine/scene/scene.hpp"
+#include "engine/scene/scene_checks.hpp"
 #include "engine/scene/scene_fields.hpp"
 #include "engine/scene/toml_guard.hpp"
 #include "engine/scene/edit_distance.hpp"
@@ -56,6 +56,30 @@ Eigen::Vector3d normalised(const Eigen::Vector3d& v) {
   return std::abs(n - 1.0) <= already_exact ? v : Eigen::Vector3d(v / n);
 }
 
+/// A key's name as the user wrote it, without its table ("cochlea.turns_x" -> "turns_x").
+std::string_view leaf(const Field& field) {
+  const std::string_view key = field.key;
+  return key.substr(key.rfind('.') + 1);
+}
+
+/// Fails at the keys of a problem a several-key check found (scene_checks.hpp), if it found one:
+/// at the first of them the user wrote, or at the first one (defaulted, so at its table) when the
+/// user wrote none.
+void fail_on(const std::optional<KeysProblem>& problem, const Fields& f, const Source& src) {
+  if (!problem) return;
+  for (const std::string_view stem : problem->stems) {
+    const Field& field = f.at(stem);
+    if (field.node) fail(src, field.at, field.key, problem->reason);
+  }
+  const Field& first = f.at(problem->stems.front());
+  fail(src, first.at, first.key, problem->reason);
+}
+
+/// Names a key in a message as the user wrote it.
+KeyName as_written(const Fields& f) {
+  return [&f](std::string_view stem) { return std::string(leaf(f.at(stem))); };
+}
+
 /// Fills one section from its table.
 SectionSpec read_section(const toml::table& table, const std::string& path, const Source& src) {
   const Fields f = read_fields(table, section_specs(), path, src);
@@ -69,7 +93,7 @@ SectionSpec read_section(const toml::table& table, const std::string& path, cons
 ImplantSpec read_implant(const toml::table& table, const Source& src) {
   const Fields f = read_fields(table, implant_specs(), "implant", src);
   ImplantSpec implant;
-  implant.elements = f.integer("elements");
+  copy_members(f, implant_keys(), implant);
   const toml::array& sections = f.array("sections");
   for (std::size_t i = 0; i < sections.size(); ++i)
     implant.sections.push_back(read_section(*sections.get(i)->as_table(),
@@ -81,15 +105,15 @@ ImplantSpec read_implant(const toml::table& table, const Source& src) {
 BaseSpec read_base(const toml::table& table, const Source& src) {
   const Fields f = read_fields(table, base_specs(), "base", src);
   BaseSpec base;
-  base.position_mm = f.vector("position");
+  copy_members(f, base_keys(), base);
 
   const Field& axis_field = f.at("axis");
-  const Eigen::Vector3d axis = f.vector("axis");
+  const Eigen::Vector3d axis = base.axis;
   if (!(axis.stableNorm() > 0.0)) fail(src, axis_field.at, axis_field.key, "must not be zero");
   base.axis = normalised(axis);
 
   const Field& normal_field = f.at("normal");
-  const Eigen::Vector3d normal = f.vector("normal");
+  const Eigen::Vector3d normal = base.normal;
   if (!(normal.stableNorm() > 0.0)) fail(src, normal_field.at, normal_field.key, "must not be zero");
   // Gram-Schmidt, done twice: one pass leaves a residual along the axis of about eps / sin(angle),
   // the second removes it, so a reparsed normal is already orthogonal and stays untouched.
@@ -119,27 +143,8 @@ SolverSpec read_solver(const toml::table& table, const Source& src) {
   const Fields f = read_fields(table, solver_specs(), "solver", src);
   SolverSpec solver;
   copy_members(f, solver_keys(), solver);
-  if (solver.stability_check && !solver.dynamics) {
-    const Field& check = f.at("stability_check");
-    fail(src, check.at, check.key, "needs dynamics = true: an unstable equilibrium is left dynamically");
-  }
+  fail_on(solver_problem(solver), f, src);
   return solver;
-}
-
-/// A key's name as the user wrote it, without its table ("cochlea.turns_x" -> "turns_x").
-std::string_view leaf(const Field& field) {
-  const std::string_view key = field.key;
-  return key.substr(key.rfind('.') + 1);
-}
-
-/// Fails a check that involves several keys: at the first of them the user wrote, or at the
-/// first one (defaulted, so at its table) when the user wrote none.
-[[noreturn]] void fail_keys(const Source& src, std::initializer_list<const Field*> fields,
-                            const std::string& reason) {
-  for (const Field* field : fields)
-    if (field->node) fail(src, field->at, field->key, reason);
-  const Field& first = **fields.begin();
-  fail(src, first.at, first.key, reason);
 }
 
 /// The unit vector along a Vector3 key; zero is refused.
@@ -161,79 +166,6 @@ std::string resolved_path(const Fields& f, std::string_view stem, const Source& 
   if (ec)
     fail(src, field.at, field.key, fmt::format("cannot resolve '{}': {}", given, ec.message()));
   return path.lexically_normal().string();
-}
-
-/// The checks of the parametric model that involve several keys (each key's own range is in its
-/// spec). The generator checks the whole geometry again (turns apart, the lumen clear of the
-/// modiolus at every angle); these catch, with a position in the file, what is wrong at a glance.
-void check_parametric_cochlea(const Fields& f, const CochleaSpec& c, const Source& src) {
-  const Field& turns = f.at("turns");
-  const Field& flat_turns = f.at("flat_turns");
-  if (!(c.flat_turns <= c.turns))
-    fail_keys(src, {&flat_turns, &turns},
-              fmt::format("{} = {} must be <= {} = {}", leaf(flat_turns), c.flat_turns,
-                          leaf(turns), c.turns));
-
-  const Field& base = f.at("lumen_height_base");
-  const Field& apex = f.at("lumen_height_apex");
-  const Field& decay = f.at("lumen_height_decay");
-  const Field& ratio = f.at("width_to_height");
-  const Field& diameter = f.at("basal_diameter");
-  if (!(c.lumen_height_apex_mm <= c.lumen_height_base_mm))
-    fail_keys(src, {&apex, &base},
-              fmt::format("{} = {} mm must be <= {} = {} mm (the lumen narrows toward the apex)",
-                          leaf(apex), c.lumen_height_apex_mm, leaf(base), c.lumen_height_base_mm));
-
-  // The lumen lies inside the lateral wall, whose distance from the modiolar axis over the basal
-  // turn averages half the basal diameter (at 0 and 180 deg the two sum to it): a wider lumen
-  // cannot fit between the wall and the axis.
-  const double base_width_mm = c.width_to_height * c.lumen_height_base_mm;
-  if (!(base_width_mm < 0.5 * c.basal_diameter_mm))
-    fail_keys(src, {&base, &ratio, &diameter},
-              fmt::format("the lumen at the base is wider than half the basal diameter: "
-                          "{} * {} = {} * {} mm = {:.6g} mm must be < {} / 2 = {:.6g} mm",
-                          leaf(ratio), leaf(base), c.width_to_height, c.lumen_height_base_mm,
-                          base_width_mm, leaf(diameter), 0.5 * c.basal_diameter_mm));
-
-  // The membrane spans part of the lumen's roof: narrower than the lumen everywhere. Its width is
-  // linear in the angle, the lumen's width an exponential decay (CochleaSpec), so their
-  // difference is convex: smallest at the base, at the apex, or where its slope is zero.
-  const Field& membrane_base = f.at("membrane_width_base");
-  const Field& membrane_apex = f.at("membrane_width_apex");
-  const double end_deg = c.turns * 360.0;
-  const double drop_mm = c.width_to_height * (c.lumen_height_base_mm - c.lumen_height_apex_mm);
-  const double membrane_slope_mm_deg =
-      (c.membrane_width_apex_mm - c.membrane_width_base_mm) / end_deg;
-  auto lumen_width_mm = [&](double angle_deg) {
-    return c.width_to_height * c.lumen_height_apex_mm +
-           drop_mm * std::exp(-angle_deg / c.lumen_height_decay_deg);
-  };
-  auto membrane_width_mm = [&](double angle_deg) {
-    return c.membrane_width_base_mm + membrane_slope_mm_deg * angle_deg;
-  };
-  if (!(c.membrane_width_base_mm < base_width_mm))
-    fail_keys(src, {&membrane_base, &ratio, &base},
-              fmt::format("{} = {} mm must be < the lumen's width at the base, {} * {} = {:.6g} mm",
-                          leaf(membrane_base), c.membrane_width_base_mm, leaf(ratio), leaf(base),
-                          base_width_mm));
-  const double apex_width_mm = lumen_width_mm(end_deg);
-  if (!(c.membrane_width_apex_mm < apex_width_mm))
-    fail_keys(src, {&membrane_apex, &ratio, &apex, &decay, &turns},
-              fmt::format("{} = {} mm must be < the lumen's width at the apex ({} deg), {} * the "
-                          "lumen height there (from {}, {}, {}) = {:.6g} mm",
-                          leaf(membrane_apex), c.membrane_width_apex_mm, end_deg, leaf(ratio),
-                          leaf(base), leaf(apex), leaf(decay), apex_width_mm));
-  if (membrane_slope_mm_deg < 0.0 && drop_mm > 0.0) {
-    const double decay_deg = c.lumen_height_decay_deg;
-    const double angle_deg = decay_deg * std::log(drop_mm / (-membrane_slope_mm_deg * decay_deg));
-    if (angle_deg > 0.0 && angle_deg < end_deg &&
-        !(membrane_width_mm(angle_deg) < lumen_width_mm(angle_deg)))
-      fail_keys(src, {&membrane_base, &membrane_apex, &ratio, &base, &apex, &decay},
-                fmt::format("the membrane ({:.6g} mm, between {} and {}) is not narrower than the "
-                            "lumen ({:.6g} mm) at {:.1f} deg",
-                            membrane_width_mm(angle_deg), leaf(membrane_base), leaf(membrane_apex),
-                            lumen_width_mm(angle_deg), angle_deg));
-  }
 }
 
 /// Fills the cochlea from [cochlea]: the parametric model's keys, or the meshes' (not both).
@@ -259,7 +191,7 @@ CochleaSpec read_cochlea(const toml::table& table, const Source& src) {
 
   if (!mesh) {
     copy_members(f, parametric_cochlea_keys(), c);
-    check_parametric_cochlea(f, c, src);
+    fail_on(parametric_cochlea_problem(c, as_written(f)), f, src);
     return c;
   }
 
@@ -268,26 +200,14 @@ CochleaSpec read_cochlea(const toml::table& table, const Source& src) {
     if (!f.has(stem))
       fail(src, field.at, field.key, "missing required key (with source = \"mesh\")");
   }
+  copy_members(f, mesh_cochlea_keys(), c);
+  // As given, but paths made absolute and directions unit.
   c.wall_mesh = resolved_path(f, "wall_mesh", src);
   if (f.has("membrane_mesh")) c.membrane_mesh = resolved_path(f, "membrane_mesh", src);
-  c.mesh_scale = f.number("mesh_scale");
   c.mesh_rotation_axis = unit_direction(f, "mesh_rotation_axis", src);
-  c.mesh_rotation_deg = f.number("mesh_rotation");
-  c.mesh_translation_mm = f.vector("mesh_translation");
-  c.flip_winding = f.boolean("flip_winding");
-  c.entry_point_mm = f.vector("entry_point");
   c.entry_tangent = unit_direction(f, "entry_tangent", src);
   c.modiolar_axis = unit_direction(f, "modiolar_axis", src);
-  c.modiolus_point_mm = f.vector("modiolus_point");
-  // The implant enters across the spiral, not along the modiolus; as for the base's normal, below
-  // ~1e-6 rad the angle between them is mostly rounding noise.
-  if (!(c.entry_tangent.cross(c.modiolar_axis).stableNorm() > 1e-6)) {
-    const Field& tangent = f.at("entry_tangent");
-    const Field& axis = f.at("modiolar_axis");
-    fail_keys(src, {&tangent, &axis},
-              fmt::format("{} must not be parallel to {} [{}, {}, {}]", leaf(tangent), leaf(axis),
-                          c.modiolar_axis[0], c.modiolar_axis[1], c.modiolar_axis[2]));
-  }
+  fail_on(mesh_cochlea_problem(c, as_written(f)), f, src);
   return c;
 }
 
@@ -296,12 +216,7 @@ ContactSpec read_contact(const toml::table& table, const Source& src) {
   const Fields f = read_fields(table, contact_specs(), "contact", src);
   ContactSpec c;
   copy_members(f, contact_keys(), c);
-  if (std::find(contact_modes.begin(), contact_modes.end(), c.mode) == contact_modes.end()) {
-    const Field& mode = f.at("mode");
-    fail(src, mode.at, mode.key,
-         fmt::format("must be \"{}\" or \"{}\", got \"{}\"", contact_modes[0], contact_modes[1],
-                     c.mode));
-  }
+  fail_on(contact_problem(c), f, src);
   return c;
 }
 
@@ -318,27 +233,7 @@ InsertionSpec read_insertion(const toml::table& table, const Source& src, double
   const Fields f = read_fields(table, insertion_specs(), "insertion", src);
   InsertionSpec in;
   copy_members(f, insertion_keys(), in);
-  if (in.guide != "tube" && in.guide != "none") {
-    const Field& guide = f.at("guide");
-    fail(src, guide.at, guide.key, fmt::format("must be \"tube\" or \"none\", got \"{}\"", in.guide));
-  }
-  // The tool feeds the implant from behind the guide's end: its clamp may not pass that end.
-  if (in.guide == "tube" && in.target_depth_mm > implant_length_mm + in.start_gap_mm - in.free_length_mm + 1e-9) {
-    const Field& depth = f.at("target_depth");
-    fail(src, depth.at, depth.key,
-         fmt::format("{} mm would push the tool out of its guide: the implant is {} mm long, starts {} mm before "
-                     "the entry, and the guide ends {} mm before it (free_length_mm), so at most {} mm",
-                     in.target_depth_mm, implant_length_mm, in.start_gap_mm, in.free_length_mm,
-                     implant_length_mm + in.start_gap_mm - in.free_length_mm));
-  }
-  // The tool holds the implant's base: it may push the tip in by at most the implant's length.
-  if (in.target_depth_mm > implant_length_mm + in.start_gap_mm) {
-    const Field& depth = f.at("target_depth");
-    fail(src, depth.at, depth.key,
-         fmt::format("{} mm would push the tool into the cochlea: the implant is {} mm long and starts {} mm "
-                     "before the entry",
-                     in.target_depth_mm, implant_length_mm, in.start_gap_mm));
-  }
+  fail_on(insertion_problem(in, implant_length_mm), f, src);
   return in;
 }
 
@@ -370,16 +265,9 @@ BeamScene read_scene(const toml::table& root, const Source& src) {
     if (!scene.has_cochlea)
       fail(src, contact->source().begin, f.at("contact").key,
            "[contact] needs walls: add a [cochlea] table");
-    const double bytes = contact_memory_bytes(scene.implant.elements);
-    if (bytes > kContactMemoryBudgetBytes) {
-      int most = scene.implant.elements;
-      while (most > 1 && contact_memory_bytes(most) > kContactMemoryBudgetBytes) most = most * 9 / 10;
-      while (contact_memory_bytes(most + 1) <= kContactMemoryBudgetBytes) ++most;
+    if (const auto too_big = contact_memory_problem(scene.implant.elements)) {
       const toml::node* elements = root.at_path("implant.elements").node();
-      fail(src, elements ? elements->source().begin : contact->source().begin, "implant.elements",
-           fmt::format("{} elements with [contact] need {:.3g} GB for the contact solve's dense arrays (27 (n+1)^2 "
-                       "doubles), more than its budget of {:.3g} GB: at most {} elements",
-                       scene.implant.elements, 1e-9 * bytes, 1e-9 * kContactMemoryBudgetBytes, most));
+      fail(src, elements ? elements->source().begin : contact->source().begin, "implant.elements", *too_big);
     }
   }
   if (const toml::table* membrane = f.table("membrane")) {

@@ -49,12 +49,16 @@ std::string toml_string(std::string_view text) {
   return out + "\"";
 }
 
-/// A table's member keys as TOML lines, in their list's order, each under its canonical name.
+/// A table's member keys as TOML lines, in their list's order, each under its canonical name. An
+/// optional text left empty is left out (the reader refuses an empty path).
 template <class T>
 std::string member_keys_toml(const std::vector<scene_detail::MemberKey<T>>& keys, const T& in) {
   std::string out;
   for (const scene_detail::MemberKey<T>& k : keys) {
     const std::string name = scene_detail::canonical_name(k.spec);
+    if (const auto* t = std::get_if<std::string T::*>(&k.member);
+        t && k.spec.presence == scene_detail::Presence::Optional && (in.*(*t)).empty())
+      continue;
     if (const auto* m = std::get_if<double T::*>(&k.member)) out += fmt::format("{} = {}\n", name, toml_float(in.*(*m)));
     else if (const auto* i = std::get_if<int T::*>(&k.member)) out += fmt::format("{} = {}\n", name, in.*(*i));
     else if (const auto* v = std::get_if<Eigen::Vector3d T::*>(&k.member))
@@ -64,30 +68,6 @@ std::string member_keys_toml(const std::vector<scene_detail::MemberKey<T>>& keys
     else if (const auto* b = std::get_if<bool T::*>(&k.member))
       out += fmt::format("{} = {}\n", name, in.*(*b) ? "true" : "false");
   }
-  return out;
-}
-
-/// The [cochlea] table: only the keys of its source (the parser refuses the other source's);
-/// paths as resolved.
-std::string cochlea_toml(const CochleaSpec& c) {
-  std::string out = "\n[cochlea]\n";
-  out += fmt::format("source = {}\n", toml_string(c.source));
-  if (c.source == "mesh") {
-    out += fmt::format("wall_mesh = {}\n", toml_string(c.wall_mesh));
-    if (!c.membrane_mesh.empty())
-      out += fmt::format("membrane_mesh = {}\n", toml_string(c.membrane_mesh));
-    out += fmt::format("mesh_scale = {}\n", toml_float(c.mesh_scale));
-    out += fmt::format("mesh_rotation_axis = {}\n", toml_vector(c.mesh_rotation_axis));
-    out += fmt::format("mesh_rotation_deg = {}\n", toml_float(c.mesh_rotation_deg));
-    out += fmt::format("mesh_translation_mm = {}\n", toml_vector(c.mesh_translation_mm));
-    out += fmt::format("flip_winding = {}\n", c.flip_winding);
-    out += fmt::format("entry_point_mm = {}\n", toml_vector(c.entry_point_mm));
-    out += fmt::format("entry_tangent = {}\n", toml_vector(c.entry_tangent));
-    out += fmt::format("modiolar_axis = {}\n", toml_vector(c.modiolar_axis));
-    out += fmt::format("modiolus_point_mm = {}\n", toml_vector(c.modiolus_point_mm));
-    return out;
-  }
-  out += member_keys_toml(scene_detail::parametric_cochlea_keys(), c);
   return out;
 }
 
@@ -101,7 +81,10 @@ std::string comment_safe(std::string_view text) {
 
 }  // namespace
 
-std::string cochlea_to_toml(const CochleaSpec& cochlea) { return cochlea_toml(cochlea); }
+std::string cochlea_to_toml(const CochleaSpec& cochlea) {
+  // Only the keys of its source: the reader refuses the other source's.
+  return "\n[cochlea]\n" + member_keys_toml(scene_detail::cochlea_keys_of(cochlea.source), cochlea);
+}
 
 std::string membrane_to_toml(const MembraneSpec& m) {
   return "\n[membrane]\n" + member_keys_toml(scene_detail::membrane_keys(), m);
@@ -109,31 +92,11 @@ std::string membrane_to_toml(const MembraneSpec& m) {
 
 std::string to_toml(const BeamScene& scene) {
   std::string out = fmt::format("# cisim resolved scene (source: {})\n", comment_safe(scene.source_name));
-  out += fmt::format("title = {}\n\n", toml_string(scene.title));
-
-  out += fmt::format("[implant]\nelements = {}\n", scene.implant.elements);
-  for (const SectionSpec& s : scene.implant.sections) {
-    out += "\n[[implant.sections]]\n";
-    out += member_keys_toml(scene_detail::section_keys(), s);
-  }
-
-  if (!scene.has_insertion) {  // an insertion sets the tool's pose and push itself
-    out += "\n[base]\n";
-    out += fmt::format("position_mm = {}\n", toml_vector(scene.base.position_mm));
-    out += fmt::format("axis = {}\n", toml_vector(scene.base.axis));
-    out += fmt::format("normal = {}\n", toml_vector(scene.base.normal));
-
-    out += "\n[load]\n" + member_keys_toml(scene_detail::load_keys(), scene.load);
-  }
-
-  out += "\n[solver]\n" + member_keys_toml(scene_detail::solver_keys(), scene.solver);
-
-  if (scene.has_cochlea) out += cochlea_toml(scene.cochlea);
-
-  if (scene.has_contact) out += "\n[contact]\n" + member_keys_toml(scene_detail::contact_keys(), scene.contact);
-  if (scene.has_contact && (scene.cochlea.source != "mesh" || !scene.cochlea.membrane_mesh.empty()))
-    out += membrane_to_toml(scene.membrane);
-  if (scene.has_insertion) out += "\n[insertion]\n" + member_keys_toml(scene_detail::insertion_keys(), scene.insertion);
+  out += fmt::format("title = {}\n", toml_string(scene.title));
+  scene_detail::for_each_table(scene, [&](std::string_view header, const std::string&, const auto& object,
+                                          const auto& keys) {
+    out += fmt::format("\n{}\n", header) + member_keys_toml(keys, object);
+  });
   return out;
 }
 

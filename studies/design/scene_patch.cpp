@@ -1,34 +1,25 @@
 /// @file scene_patch.cpp
-/// @brief Sets a run's values in a copy of the base scene's TOML table and parses the result.
+/// @brief Sets a run's values in a copy of the parsed base scene and checks it as the reader would.
 
 #include "studies/design/scene_patch.hpp"
 
 #include "studies/design/study.hpp"
 
-#include <fmt/format.h>
-#include <toml++/toml.h>
+#include "engine/scene/scene_paths.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <sstream>
 
 namespace cisim {
 
 struct ScenePatcher::Base {
-  toml::table table;
-  std::string source_name;
+  BeamScene scene;
 };
 
 ScenePatcher::ScenePatcher(const std::string& base_scene_toml, const std::string& source_name)
     : base_(std::make_unique<Base>()) {
-  base_->source_name = source_name;
-  try {
-    base_->table = toml::parse(std::string_view(base_scene_toml), std::string_view(source_name));
-  } catch (const toml::parse_error& e) {
-    throw SceneError(source_name, static_cast<int>(e.source().begin.line),
-                     static_cast<int>(e.source().begin.column), "", std::string(e.description()));
-  }
+  base_->scene = parse_scene_text(base_scene_toml, source_name);
 }
 
 ScenePatcher::~ScenePatcher() = default;
@@ -36,75 +27,31 @@ ScenePatcher::ScenePatcher(ScenePatcher&&) noexcept = default;
 ScenePatcher& ScenePatcher::operator=(ScenePatcher&&) noexcept = default;
 
 namespace {
-
-/// Appends the dotted paths of every number below `node` (arrays of tables get [i]).
-void collect_numbers(const toml::node& node, const std::string& path, std::vector<std::string>& out) {
-  if (node.is_integer() || node.is_floating_point()) {
-    out.push_back(path);
-  } else if (const auto* table = node.as_table()) {
-    for (const auto& [key, child] : *table) {
-      collect_numbers(child, path.empty() ? std::string(key.str()) : path + "." + std::string(key.str()), out);
-    }
-  } else if (const auto* array = node.as_array()) {
-    // Only arrays of tables hold keys a study can name; a vector's components are not scene keys.
-    if (!array->is_array_of_tables()) return;
-    for (std::size_t i = 0; i < array->size(); ++i) {
-      collect_numbers(*array->get(i), fmt::format("{}[{}]", path, i), out);
-    }
-  }
-}
-
-/// Sets the number at `path`, keeping its TOML type.
-void set_number(toml::table& table, const std::string& path, double value) {
-  toml::node_view<toml::node> node = toml::at_path(table, path);
-  if (auto* i = node.as_integer()) {
-    *i = static_cast<std::int64_t>(std::llround(value));
-  } else if (auto* f = node.as_floating_point()) {
-    *f = value;
-  }
-}
-
 constexpr double kDeg = std::numbers::pi / 180.0;
-
 }  // namespace
 
-std::vector<std::string> ScenePatcher::numeric_paths() const {
-  std::vector<std::string> out;
-  collect_numbers(base_->table, "", out);
-  return out;
-}
+std::vector<std::string> ScenePatcher::numeric_paths() const { return scene_number_paths(base_->scene); }
 
 bool ScenePatcher::has_number(const std::string& path, bool* integer) const {
-  const toml::node_view<const toml::node> node = toml::at_path(std::as_const(base_->table), path);
-  if (integer != nullptr) *integer = node.is_integer();
-  // A vector's component ("cochlea.entry_point_mm[0]") is reachable by at_path but is not a key.
-  if (!path.empty() && path.back() == ']') return false;
-  return node.is_integer() || node.is_floating_point();
+  return scene_has_number(base_->scene, path, integer);
 }
 
-double ScenePatcher::number(const std::string& path) const {
-  const toml::node_view<const toml::node> node = toml::at_path(std::as_const(base_->table), path);
-  if (const auto* i = node.as_integer()) return static_cast<double>(i->get());
-  if (const auto* f = node.as_floating_point()) return f->get();
-  return std::nan("");
-}
+double ScenePatcher::number(const std::string& path) const { return scene_number(base_->scene, path); }
 
 BeamScene ScenePatcher::scene(std::span<const ParameterSpec> parameters, std::span<const double> values,
                               double tilt_deg, double tilt_direction_deg, const std::string& run_name) const {
-  toml::table table = base_->table;
-  for (std::size_t i = 0; i < parameters.size(); ++i) set_number(table, parameters[i].path, values[i]);
+  BeamScene scene = base_->scene;
+  scene.source_name = run_name;
+  for (std::size_t i = 0; i < parameters.size(); ++i) set_scene_number(scene, parameters[i].path, values[i], run_name);
   if (tilt_deg != 0.0) {
-    auto insertion = table["insertion"];
-    const double angle = insertion["angle_deg"].value_or(0.0);
-    const double azimuth = insertion["azimuth_deg"].value_or(0.0);
-    double tilted_angle = angle, tilted_azimuth = azimuth;
-    tilt_insertion_axis(angle, azimuth, tilt_deg, tilt_direction_deg, tilted_angle, tilted_azimuth);
-    set_number(table, "insertion.angle_deg", tilted_angle);
-    set_number(table, "insertion.azimuth_deg", tilted_azimuth);
+    double tilted_angle = scene.insertion.angle_deg, tilted_azimuth = scene.insertion.azimuth_deg;
+    tilt_insertion_axis(scene.insertion.angle_deg, scene.insertion.azimuth_deg, tilt_deg, tilt_direction_deg,
+                        tilted_angle, tilted_azimuth);
+    set_scene_number(scene, "insertion.angle_deg", tilted_angle, run_name);
+    set_scene_number(scene, "insertion.azimuth_deg", tilted_azimuth, run_name);
   }
-  std::ostringstream text;
-  text << table;
-  return parse_scene_text(text.str(), run_name);
+  check_scene(scene, run_name);
+  return scene;
 }
 
 void tilt_insertion_axis(double angle_deg, double azimuth_deg, double tilt_deg, double tilt_direction_deg,

@@ -1,7 +1,7 @@
 #pragma once
 /// @file scene_patch.hpp
-/// @brief A run's scene: the study's base scene with the run's values set at their paths, read
-/// by the same parser and checks as a scene file.
+/// @brief A run's scene: the study's parsed base scene with the run's values set at their paths
+/// (engine/scene/scene_paths.hpp) and checked by the scene reader's checks.
 
 #include "engine/scene/scene.hpp"
 
@@ -17,7 +17,7 @@ struct ParameterSpec;
 /// The base scene, parsed once; hands out copies with values changed.
 class ScenePatcher {
  public:
-  /// Parses the resolved base scene text; `source_name` names it in messages.
+  /// Parses the resolved base scene text once; `source_name` names it in messages.
   ScenePatcher(const std::string& base_scene_toml, const std::string& source_name);
   ~ScenePatcher();
   ScenePatcher(ScenePatcher&&) noexcept;

@@ -63,7 +63,9 @@ void check_member_keys(const std::vector<MemberKey<T>>& keys, const std::vector<
 
 TEST_CASE("Each member key fills its own member, whose default is the key's", "[scene][scene_keys]") {
   check_member_keys(section_keys(), section_specs());
+  check_member_keys(base_keys(), base_specs());
   check_member_keys(load_keys(), load_specs());
+  check_member_keys(mesh_cochlea_keys(), mesh_cochlea_specs());
   check_member_keys(parametric_cochlea_keys(), parametric_cochlea_specs());
   check_member_keys(contact_keys(), contact_specs());
   check_member_keys(membrane_keys(), membrane_specs());
@@ -101,4 +103,37 @@ TEST_CASE("A scene printed from its member keys reads back to the same members",
   CHECK(back.cochlea.segments_around == 24);
   back.source_name = scene.source_name;  // the printed text's first line names its source
   CHECK(to_toml(back) == to_toml(scene));
+}
+
+TEST_CASE("The implant's, the base's and the mesh cochlea's member keys print and read back", "[scene][scene_keys]") {
+  // [implant] has one member key and the sections' table array: elements is read through the list.
+  REQUIRE(implant_keys().size() == 1);
+  CHECK(implant_specs().size() == 2);
+  CHECK(implant_specs().back().kind == Kind::TableArray);
+
+  // A static scene prints [base] and [load]: a tilted base reads back to the same unit directions.
+  BeamScene stat = parse_scene_text(default_scene_toml(), "built-in static");
+  stat.base.position_mm = Eigen::Vector3d(0.5, -1.25, 2.0);
+  stat.base.axis = Eigen::Vector3d(0.6, 0.8, 0.0);
+  stat.base.normal = Eigen::Vector3d(0.0, 0.0, 1.0);
+  BeamScene back = parse_scene_text(to_toml(stat), "printed");
+  CHECK(back.base.position_mm == stat.base.position_mm);
+  CHECK(back.base.axis == stat.base.axis);
+  CHECK(back.base.normal == stat.base.normal);
+  back.source_name = stat.source_name;
+  CHECK(to_toml(back) == to_toml(stat));
+
+  // A mesh cochlea prints its source's keys only, and no membrane_mesh when it has none.
+  CochleaSpec mesh;
+  mesh.source = "mesh";
+  mesh.wall_mesh = "/data/wall.stl";
+  mesh.entry_point_mm = Eigen::Vector3d(1.0, 2.0, 3.0);
+  mesh.mesh_rotation_deg = 30.0;
+  const std::string text = cochlea_to_toml(mesh);
+  CHECK(text.find("wall_mesh = \"/data/wall.stl\"") != std::string::npos);
+  CHECK(text.find("membrane_mesh") == std::string::npos);
+  CHECK(text.find("mesh_rotation_deg = 30.0") != std::string::npos);
+  CHECK(text.find("turns") == std::string::npos);  // a parametric key
+  mesh.membrane_mesh = "/data/membrane.stl";
+  CHECK(cochlea_to_toml(mesh).find("membrane_mesh = \"/data/membrane.stl\"") != std::string::npos);
 }
