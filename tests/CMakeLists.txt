@@ -56,6 +56,7 @@ add_executable(cisim_tests
   engine/geometry/test_parametric_cochlea.cpp
   engine/geometry/test_surface_index.cpp
   engine/insertion/test_insertion.cpp
+  engine/insertion/test_insertion_pose.cpp
   studies/io/test_h5_file.cpp
   studies/io/test_paraview_frames.cpp
   studies/io/test_run_quantities.cpp

@@ -78,6 +78,13 @@ struct InsertionPose {
 /// The insertion axis and the tool's start for `spec` into `cochlea`, for an implant of `length_mm`.
 InsertionPose insertion_pose(const CochleaModel& cochlea, const InsertionSpec& spec, double length_mm);
 
+/// The insertion angle and azimuth (deg) after tilting the axis of (angle_deg, azimuth_deg) by
+/// tilt_deg toward tilt_direction_deg (0: toward larger angle, 90: toward larger azimuth), in the
+/// entry frame of insertion_pose; the angle is capped at 89 deg, and an axis that crosses the entry
+/// tangent comes out with a positive angle and the opposite azimuth. A study's tool tilt.
+void tilt_insertion_axis(double angle_deg, double azimuth_deg, double tilt_deg, double tilt_direction_deg,
+                         double& tilted_angle_deg, double& tilted_azimuth_deg);
+
 /// One accepted push increment, in the engine's units (mm, N, deg).
 struct InsertionIncrement {
   double depth_mm = 0.0;              ///< tool advance

@@ -41,11 +41,4 @@ class ScenePatcher {
   std::unique_ptr<Base> base_;
 };
 
-/// The insertion angle and azimuth (deg) after tilting the axis of (angle_deg, azimuth_deg) by
-/// tilt_deg toward tilt_direction_deg (0: toward larger angle, 90: toward larger azimuth);
-/// the angle is capped at 89 deg, and an axis that crosses the entry tangent comes out with a
-/// positive angle and the opposite azimuth.
-void tilt_insertion_axis(double angle_deg, double azimuth_deg, double tilt_deg, double tilt_direction_deg,
-                         double& tilted_angle_deg, double& tilted_azimuth_deg);
-
 }  // namespace cisim

@@ -177,29 +177,6 @@ max = 1.0
 )"), Catch::Contains("min") && Catch::Contains("must be > 0"));
 }
 
-TEST_CASE("a tool tilt moves the insertion axis by the tilt angle", "[studies][design]") {
-  // The angle between the two axes, in the entry frame where a = (cos t, -sin t cos p, -sin t sin p).
-  auto axis = [](double t_deg, double p_deg) {
-    const double t = t_deg * M_PI / 180.0, p = p_deg * M_PI / 180.0;
-    return std::array<double, 3>{std::cos(t), -std::sin(t) * std::cos(p), -std::sin(t) * std::sin(p)};
-  };
-  for (double angle : {0.0, 10.0, 45.0, 85.0}) {
-    for (double direction : {0.0, 90.0, 200.0}) {
-      double a2 = 0.0, z2 = 0.0;
-      tilt_insertion_axis(angle, 30.0, 2.0, direction, a2, z2);
-      const auto u = axis(angle, 30.0), v = axis(a2, z2);
-      const double between = std::acos(std::clamp(u[0] * v[0] + u[1] * v[1] + u[2] * v[2], -1.0, 1.0)) * 180.0 / M_PI;
-      if (angle + 2.0 <= 89.0) CHECK(between == Approx(2.0).epsilon(1e-9));
-      CHECK(a2 >= 0.0);
-      CHECK(a2 <= 89.0);
-    }
-  }
-  double a = 0.0, z = 0.0;
-  tilt_insertion_axis(30.0, 0.0, 2.0, 0.0, a, z);  // toward a larger angle, same azimuth
-  CHECK(a == Approx(32.0));
-  CHECK(z == Approx(0.0).margin(1e-9));
-}
-
 TEST_CASE("repetitions of a cell share its values and differ only by their tilt", "[studies][design]") {
   const StudySpec s = study("[repetitions]\ncount = 4\ntool_tilt_sd_deg = 1.0", R"(
 [[parameter]]

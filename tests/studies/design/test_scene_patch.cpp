@@ -1,6 +1,7 @@
 /// @file test_scene_patch.cpp
 /// @brief A run's scene from the study's base scene (scene_patch.hpp): the numeric keys a study
-/// may vary, values set at their paths and checked as a scene file's, and the tool's tilt.
+/// may vary, and values set at their paths and checked as a scene file's (the tilt's maths:
+/// tests/engine/insertion/test_insertion_pose.cpp).
 
 #include "studies/design/scene_patch.hpp"
 
@@ -10,27 +11,10 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
-#include <cmath>
-#include <numbers>
-#include <random>
 
 using namespace cisim;
 
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
-
-/// The insertion axis of (angle, azimuth) in the entry frame (t, e_out, m_perp), as insertion.hpp
-/// defines it.
-std::array<double, 3> axis(double angle_deg, double azimuth_deg) {
-  const double th = angle_deg * kDeg, ph = azimuth_deg * kDeg;
-  return {std::cos(th), -std::sin(th) * std::cos(ph), -std::sin(th) * std::sin(ph)};
-}
-
-double angle_between_deg(const std::array<double, 3>& a, const std::array<double, 3>& b) {
-  const double c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-  return std::acos(std::clamp(c, -1.0, 1.0)) / kDeg;
-}
 
 ParameterSpec parameter(const std::string& path, bool integer = false) {
   ParameterSpec p;
@@ -86,33 +70,5 @@ TEST_CASE("A value the scene refuses is refused for the run, naming it and the k
   } catch (const SceneError& e) {
     CHECK_THAT(e.what(), Catch::Contains("run 12"));
     CHECK_THAT(e.what(), Catch::Contains("length_mm"));
-  }
-}
-
-TEST_CASE("The tool's tilt turns the insertion axis by the tilt angle, in its direction", "[studies][patch]") {
-  double angle = 0.0, azimuth = 0.0;
-  // No tilt: the same axis.
-  tilt_insertion_axis(30.0, -90.0, 0.0, 123.0, angle, azimuth);
-  CHECK(angle == Approx(30.0).margin(1e-12));
-  CHECK(azimuth == Approx(-90.0).margin(1e-12));
-  // Toward direction 0 the angle grows by the tilt, the azimuth stays.
-  tilt_insertion_axis(30.0, -90.0, 2.0, 0.0, angle, azimuth);
-  CHECK(angle == Approx(32.0).margin(1e-9));
-  CHECK(azimuth == Approx(-90.0).margin(1e-9));
-  // Through the entry tangent: a positive angle on the opposite azimuth.
-  tilt_insertion_axis(1.0, 0.0, 3.0, 180.0, angle, azimuth);
-  CHECK(angle == Approx(2.0).margin(1e-9));
-  CHECK(std::abs(azimuth) == Approx(180.0).margin(1e-9));
-  // Capped at 89 deg.
-  tilt_insertion_axis(88.0, 0.0, 5.0, 0.0, angle, azimuth);
-  CHECK(angle == 89.0);
-  // Anywhere else: the angle between the two axes is the tilt.
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> th(0.0, 80.0), ph(-180.0, 180.0), tilt(0.0, 5.0), dir(0.0, 360.0);
-  for (int i = 0; i < 200; ++i) {
-    const double a0 = th(rng), z0 = ph(rng), t = tilt(rng), d = dir(rng);
-    tilt_insertion_axis(a0, z0, t, d, angle, azimuth);
-    INFO("angle " << a0 << ", azimuth " << z0 << ", tilt " << t << " toward " << d);
-    CHECK(angle_between_deg(axis(a0, z0), axis(angle, azimuth)) == Approx(t).margin(1e-9));
   }
 }
