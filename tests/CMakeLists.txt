@@ -60,6 +60,7 @@ add_executable(cisim_tests
   studies/io/test_h5_file.cpp
   studies/io/test_paraview_frames.cpp
   studies/io/test_run_quantities.cpp
+  studies/io/test_study_output.cpp
   validation/test_beam_validation.cpp
   validation/test_contact_validation.cpp
   validation/test_membrane_validation.cpp

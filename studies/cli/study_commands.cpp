@@ -89,10 +89,10 @@ int run_sweep(const SweepRequest& request, const cisim::MpiSession* mpi) {
     if (reporter) std::cout << out << "\n";
     return 0;
   }
-  const std::vector<cisim::RunPlan> plan = cisim::plan_runs(study);
   spdlog::info("study {}: {}", study.source_name, study.title.empty() ? "(untitled)" : study.title);
   spdlog::info("{} design, {} cells x {} repetitions = {} runs of {}; output {}", cisim::design_name(study.design),
-               study.samples, study.repetitions.count, plan.size(), study.scene_source, out);
+               study.samples, study.repetitions.count,
+               static_cast<long long>(study.samples) * study.repetitions.count, study.scene_source, out);
   if (!shard.whole()) spdlog::info("shard {}/{}: the runs with run_id % {} == {}", shard.index, shard.count, shard.count, shard.index);
   if (mpi != nullptr) spdlog::info("{} MPI ranks; rank 0 writes the output", mpi->size());
   std::signal(SIGINT, on_stop_signal);
@@ -159,12 +159,12 @@ int run_design(const std::string& study_path, int unit_saltelli_samples, int uni
   if (!study) return kExitBadInput;
   if (run_scene_id >= 0) {
     // One run's scene, resolved: `cisim run` on it repeats the run, bit for bit.
-    const std::vector<cisim::RunPlan> plan = cisim::plan_runs(*study);
+    const cisim::StudyPlan plan(*study);
     if (static_cast<std::size_t>(run_scene_id) >= plan.size()) {
       spdlog::error("--run-scene {}: the study has runs 0 to {}", run_scene_id, plan.size() - 1);
       return kExitBadInput;
     }
-    const cisim::RunPlan& run = plan[static_cast<std::size_t>(run_scene_id)];
+    const cisim::RunPlan run = plan.run(run_scene_id);
     try {
       const cisim::ScenePatcher patcher(study->base_scene_toml, study->scene_source);
       cisim::BeamScene scene = patcher.scene(study->parameters, run.values, run.tilt_deg, run.tilt_direction_deg,
@@ -179,7 +179,9 @@ int run_design(const std::string& study_path, int unit_saltelli_samples, int uni
   std::string header = "run_id,cell,repetition,tilt_deg,tilt_direction_deg";
   for (const cisim::ParameterSpec& p : study->parameters) header += "," + p.path;
   std::cout << header << "\n";
-  for (const cisim::RunPlan& run : cisim::plan_runs(*study)) {
+  const cisim::StudyPlan plan(*study);
+  for (std::size_t id = 0; id < plan.size(); ++id) {
+    const cisim::RunPlan run = plan.run(static_cast<std::int64_t>(id));
     std::string line = fmt::format("{},{},{},{:.17g},{:.17g}", run.run_id, run.cell, run.repetition, run.tilt_deg,
                                    run.tilt_direction_deg);
     for (double v : run.values) line += fmt::format(",{:.17g}", v);

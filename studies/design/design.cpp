@@ -142,32 +142,38 @@ std::vector<double> design_points(const StudySpec& study) {
   return points;
 }
 
-std::vector<RunPlan> plan_runs(const StudySpec& study) {
-  const std::vector<double> points = design_points(study);
-  const std::size_t dims = study.parameters.size();
-  const int reps = study.repetitions.count;
-  ParameterSpec unit_normal;
-  unit_normal.distribution = Distribution::normal;
-  unit_normal.sd = 1.0;
-  std::vector<RunPlan> runs;
-  runs.reserve(static_cast<std::size_t>(study.samples) * static_cast<std::size_t>(reps));
-  for (std::int64_t cell = 0; cell < study.samples; ++cell) {
-    for (int r = 0; r < reps; ++r) {
-      RunPlan run;
-      run.run_id = cell * reps + r;
-      run.cell = cell;
-      run.repetition = r;
-      run.seed = stream_seed(study.seed, static_cast<std::uint64_t>(run.run_id));
-      run.values.assign(points.begin() + cell * static_cast<std::int64_t>(dims),
-                        points.begin() + (cell + 1) * static_cast<std::int64_t>(dims));
-      if (study.repetitions.tool_tilt_sd_deg > 0.0) {
-        pcg64 rng(run.seed);
-        run.tilt_deg = std::abs(quantile(unit_normal, open_unit(rng))) * study.repetitions.tool_tilt_sd_deg;
-        run.tilt_direction_deg = 360.0 * open_unit(rng);
-      }
-      runs.push_back(std::move(run));
-    }
+StudyPlan::StudyPlan(const StudySpec& study)
+    : points_(design_points(study)),
+      dims_(study.parameters.size()),
+      cells_(study.samples),
+      repetitions_(study.repetitions.count),
+      seed_(study.seed),
+      tilt_sd_deg_(study.repetitions.tool_tilt_sd_deg) {}
+
+RunPlan StudyPlan::run(std::int64_t run_id) const {
+  RunPlan run;
+  run.run_id = run_id;
+  run.cell = run_id / repetitions_;
+  run.repetition = static_cast<int>(run_id % repetitions_);
+  run.seed = stream_seed(seed_, static_cast<std::uint64_t>(run_id));
+  const auto first = points_.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(run.cell) * dims_);
+  run.values.assign(first, first + static_cast<std::ptrdiff_t>(dims_));
+  if (tilt_sd_deg_ > 0.0) {
+    ParameterSpec unit_normal;
+    unit_normal.distribution = Distribution::normal;
+    unit_normal.sd = 1.0;
+    pcg64 rng(run.seed);
+    run.tilt_deg = std::abs(quantile(unit_normal, open_unit(rng))) * tilt_sd_deg_;
+    run.tilt_direction_deg = 360.0 * open_unit(rng);
   }
+  return run;
+}
+
+std::vector<RunPlan> plan_runs(const StudySpec& study) {
+  const StudyPlan plan(study);
+  std::vector<RunPlan> runs;
+  runs.reserve(plan.size());
+  for (std::size_t id = 0; id < plan.size(); ++id) runs.push_back(plan.run(static_cast<std::int64_t>(id)));
   return runs;
 }
 

@@ -37,7 +37,32 @@ std::vector<double> design_points(const StudySpec& study);
 /// row-major, in the layout above (what design_points maps through the quantiles).
 std::vector<double> saltelli_unit_points(int base_samples, int dims);
 
-/// Every run of the study, in run_id order.
+/// Every run of a study, each made on demand from its id: it keeps the design points (cells x
+/// parameters doubles), not a plan a run, so that a study of millions of runs stays small.
+class StudyPlan {
+ public:
+  explicit StudyPlan(const StudySpec& study);
+  /// Runs in the study: cells x repetitions.
+  std::size_t size() const { return static_cast<std::size_t>(cells_) * static_cast<std::size_t>(repetitions_); }
+  std::int64_t cells() const { return cells_; }
+  int repetitions() const { return repetitions_; }
+  /// The plan of run `run_id` (0 <= run_id < size()).
+  RunPlan run(std::int64_t run_id) const;
+  /// Parameter `j`'s value in design cell `cell`.
+  double value(std::int64_t cell, std::size_t j) const {
+    return points_[static_cast<std::size_t>(cell) * dims_ + j];
+  }
+
+ private:
+  std::vector<double> points_;
+  std::size_t dims_ = 0;
+  std::int64_t cells_ = 0;
+  int repetitions_ = 1;
+  std::uint64_t seed_ = 0;
+  double tilt_sd_deg_ = 0.0;
+};
+
+/// Every run of the study, in run_id order (StudyPlan's runs, all made).
 std::vector<RunPlan> plan_runs(const StudySpec& study);
 
 /// The 64-bit seed of stream `index` of a study seeded `study_seed` (SplitMix64 finalisers, so

@@ -432,47 +432,40 @@ hid_t Writer::file_id() const {
   return file_.get();
 }
 
-void Writer::write(const std::string& dataset_path, const std::vector<double>& values,
-                   const std::string& units) {
-  create_dataset(file_id(), temp_path_, dataset_path, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
-                 values.data(), {static_cast<hsize_t>(values.size())}, units);
+void Writer::write(const std::string& path, const std::vector<double>& values, const std::string& units) {
+  create_dataset(file_id(), temp_path_, path, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(), {values.size()}, units);
 }
 
-void Writer::write(const std::string& dataset_path, const std::vector<int>& values,
-                   const std::string& units) {
-  create_dataset(file_id(), temp_path_, dataset_path, H5T_STD_I32LE, H5T_NATIVE_INT, values.data(),
-                 {static_cast<hsize_t>(values.size())}, units);
+void Writer::write(const std::string& path, const std::vector<int>& values, const std::string& units) {
+  create_dataset(file_id(), temp_path_, path, H5T_STD_I32LE, H5T_NATIVE_INT, values.data(), {values.size()}, units);
 }
 
-void Writer::write(const std::string& dataset_path, const std::vector<std::int64_t>& values,
-                   const std::string& units) {
-  create_dataset(file_id(), temp_path_, dataset_path, H5T_STD_I64LE, H5T_NATIVE_INT64, values.data(),
-                 {static_cast<hsize_t>(values.size())}, units);
+void Writer::write(const std::string& path, const std::vector<std::int64_t>& values, const std::string& units) {
+  create_dataset(file_id(), temp_path_, path, H5T_STD_I64LE, H5T_NATIVE_INT64, values.data(), {values.size()}, units);
 }
 
-void Writer::write(const std::string& dataset_path, const std::vector<std::uint64_t>& values,
-                   const std::string& units) {
-  create_dataset(file_id(), temp_path_, dataset_path, H5T_STD_U64LE, H5T_NATIVE_UINT64, values.data(),
-                 {static_cast<hsize_t>(values.size())}, units);
+void Writer::write(const std::string& path, const std::vector<std::uint64_t>& values, const std::string& units) {
+  create_dataset(file_id(), temp_path_, path, H5T_STD_U64LE, H5T_NATIVE_UINT64, values.data(), {values.size()}, units);
 }
 
-void Writer::write(const std::string& dataset_path, const std::vector<std::string>& values,
-                   const std::string& units) {
-  const Site site = object_site(temp_path_, normalise(dataset_path));
-  Handle type = vlen_string_type(site);
-  std::vector<const char*> pointers;
-  pointers.reserve(values.size());
-  for (const std::string& v : values) pointers.push_back(v.c_str());
-  create_dataset(file_id(), temp_path_, dataset_path, type.get(), type.get(), pointers.data(),
-                 {static_cast<hsize_t>(values.size())}, units);
+void Writer::write(const std::string& path, const std::vector<std::string>& values, const std::string& units) {
+  create_rows(path, values.size(), 0, units, Element::text);
+  write_rows(path, 0, values.size(), values.data());
 }
 
 void Writer::create_rows(const std::string& dataset_path, std::size_t rows, std::size_t cols,
-                         const std::string& units, bool integer) {
+                         const std::string& units, Element element) {
   std::vector<hsize_t> dims{static_cast<hsize_t>(rows)};
   if (cols > 0) dims.push_back(static_cast<hsize_t>(cols));
-  create_dataset(file_id(), temp_path_, dataset_path, integer ? H5T_STD_I32LE : H5T_IEEE_F64LE,
-                 integer ? H5T_NATIVE_INT : H5T_NATIVE_DOUBLE, nullptr, dims, units);
+  if (element == Element::text) {
+    Handle type = vlen_string_type(object_site(temp_path_, normalise(dataset_path)));
+    create_dataset(file_id(), temp_path_, dataset_path, type.get(), type.get(), nullptr, dims, units);
+    return;
+  }
+  const hid_t file_type[] = {H5T_IEEE_F64LE, H5T_STD_I32LE, H5T_STD_I64LE, H5T_STD_U64LE};
+  const hid_t mem_type[] = {H5T_NATIVE_DOUBLE, H5T_NATIVE_INT, H5T_NATIVE_INT64, H5T_NATIVE_UINT64};
+  const auto e = static_cast<std::size_t>(element);
+  create_dataset(file_id(), temp_path_, dataset_path, file_type[e], mem_type[e], nullptr, dims, units);
 }
 
 void Writer::write_rows_of(const std::string& dataset_path, std::size_t first, std::size_t count,
@@ -498,14 +491,28 @@ void Writer::write_rows_of(const std::string& dataset_path, std::size_t first, s
      "cannot write rows of");
 }
 
-void Writer::write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
-                        const double* row_major_data) {
-  write_rows_of(dataset_path, first, count, H5T_NATIVE_DOUBLE, row_major_data);
+void Writer::write_rows(const std::string& path, std::size_t first, std::size_t count, const double* data) {
+  write_rows_of(path, first, count, H5T_NATIVE_DOUBLE, data);
+}
+
+void Writer::write_rows(const std::string& path, std::size_t first, std::size_t count, const int* data) {
+  write_rows_of(path, first, count, H5T_NATIVE_INT, data);
+}
+
+void Writer::write_rows(const std::string& path, std::size_t first, std::size_t count, const std::int64_t* data) {
+  write_rows_of(path, first, count, H5T_NATIVE_INT64, data);
+}
+
+void Writer::write_rows(const std::string& path, std::size_t first, std::size_t count, const std::uint64_t* data) {
+  write_rows_of(path, first, count, H5T_NATIVE_UINT64, data);
 }
 
 void Writer::write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
-                        const int* row_major_data) {
-  write_rows_of(dataset_path, first, count, H5T_NATIVE_INT, row_major_data);
+                        const std::string* texts) {
+  std::vector<const char*> pointers(count);
+  for (std::size_t i = 0; i < count; ++i) pointers[i] = texts[i].c_str();
+  Handle type = vlen_string_type(object_site(temp_path_, normalise(dataset_path)));
+  write_rows_of(dataset_path, first, count, type.get(), pointers.data());
 }
 
 void Writer::write_matrix(const std::string& dataset_path, const double* row_major_data,

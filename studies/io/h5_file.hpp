@@ -52,6 +52,9 @@ class Handle {
 /// while writing: their process no longer exists); returns their paths. Writer::create calls it.
 std::vector<std::string> remove_stale_temporaries(const std::string& final_path);
 
+/// What a dataset made by Writer::create_rows holds.
+enum class Element { f64, i32, i64, u64, text };
+
 /// Writes one HDF5 file atomically: everything goes to `final_path + ".tmp-" + pid`,
 /// and only commit() renames it onto the final path. Destroyed without commit(), the
 /// temporary file is deleted, so a failed run never leaves a half-written output.
@@ -85,17 +88,23 @@ class Writer {
   void write_matrix(const std::string& dataset_path, const double* row_major_data,
                     std::size_t rows, std::size_t cols, const std::string& units);
 
-  /// Creates a rows x cols float64 (or, with `integer`, int32) dataset to be filled row block
-  /// by row block with write_rows (cols = 0: a 1-D dataset of `rows`); chunked and compressed
-  /// like the others, so that streaming data in never needs it all in memory.
+  /// Creates a rows x cols dataset of `element`s to be filled row block by row block with
+  /// write_rows (cols = 0: a 1-D dataset of `rows`); chunked and compressed like the others, so
+  /// that streaming data in never needs it all in memory.
   void create_rows(const std::string& dataset_path, std::size_t rows, std::size_t cols,
-                   const std::string& units, bool integer = false);
-  /// Writes `count` rows starting at row `first` of a dataset made by create_rows (float64).
+                   const std::string& units, Element element = Element::f64);
+  /// Writes `count` rows starting at row `first` of a dataset made by create_rows, of the
+  /// element type the data's type names.
   void write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
                   const double* row_major_data);
-  /// Writes `count` rows starting at row `first` of a dataset made by create_rows (int32).
   void write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
                   const int* row_major_data);
+  void write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
+                  const std::int64_t* row_major_data);
+  void write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
+                  const std::uint64_t* row_major_data);
+  void write_rows(const std::string& dataset_path, std::size_t first, std::size_t count,
+                  const std::string* texts);
 
   /// Sets a variable-length UTF-8 string attribute (any size) on a group or dataset,
   /// creating the object as a group if it does not exist yet; replaces an existing one.

@@ -31,7 +31,7 @@ bool has_membrane_frames(const InsertionResult& r, const TriangleMesh* membrane)
 void write_triangles(h5::Writer& out, const std::string& path, const TriangleMesh& mesh, const std::string& what) {
   std::vector<int> triangles;
   for (const auto& t : mesh.triangles) triangles.insert(triangles.end(), t.begin(), t.end());
-  out.create_rows(path, mesh.triangles.size(), 3, "1", true);
+  out.create_rows(path, mesh.triangles.size(), 3, "1", h5::Element::i32);
   out.write_rows(path, 0, mesh.triangles.size(), triangles.data());
   out.write_attribute(path, "description", what);
 }
@@ -55,7 +55,7 @@ void write_frames(h5::Writer& out, const InsertionResult& r, const TriangleMesh&
                                   "increment i, base (node 0) to tip", nodes, nodes));
   std::vector<int> segments;
   for (std::size_t n = 0; n + 1 < nodes; ++n) segments.insert(segments.end(), {static_cast<int>(n), static_cast<int>(n + 1)});
-  out.create_rows("/frames/segments", nodes > 0 ? nodes - 1 : 0, 2, "1", true);
+  out.create_rows("/frames/segments", nodes > 0 ? nodes - 1 : 0, 2, "1", h5::Element::i32);
   out.write_rows("/frames/segments", 0, nodes > 0 ? nodes - 1 : 0, segments.data());
   out.write_attribute("/frames/segments", "description", "the centreline's elements, as pairs of node indices");
   std::vector<double> time;

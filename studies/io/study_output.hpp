@@ -35,7 +35,8 @@ using OutcomeCounts = std::array<std::size_t, 6>;
 inline constexpr const char* kStudySchema = "cisim-study/1";
 
 /// Writes `path` from every run `journal` holds; returns the outcome counts of those runs.
-OutcomeCounts write_study_output(const std::string& path, const StudySpec& study, const std::vector<RunPlan>& plan,
-                        const Journal& journal, const StudyOutputInfo& info);
+/// Its memory stays bounded by a block of rows and one cell's runs, whatever the study's size.
+OutcomeCounts write_study_output(const std::string& path, const StudySpec& study, const StudyPlan& plan,
+                                 const Journal& journal, const StudyOutputInfo& info);
 
 }  // namespace cisim

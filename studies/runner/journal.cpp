@@ -9,6 +9,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -35,6 +37,7 @@ constexpr char kMagic[8] = {'C', 'I', 'S', 'I', 'M', 'J', '0', '3'};
 constexpr char kRecordMagic[4] = {'C', 'R', 'U', 'N'};
 constexpr std::size_t kHeaderBytes = 32;
 constexpr std::size_t kRecordHead = 24;  // magic, zeros, run id, payload size
+constexpr std::uint64_t kMaxRecordBytes = 0x7fffffffu;  // one MPI message; JournalEntry keeps 32 bits
 
 /// The header for a study.
 std::string header(std::uint64_t study_hash, std::uint64_t runs_total) {
@@ -71,7 +74,8 @@ std::uint64_t u64(const char* p) {
 
 }  // namespace
 
-Journal::Journal(const std::string& path, std::uint64_t study_hash, std::uint64_t runs_total) : path_(path) {
+Journal::Journal(const std::string& path, std::uint64_t study_hash, std::uint64_t runs_total)
+    : path_(path), recorded_(runs_total, false) {
   const std::string expected = header(study_hash, runs_total);
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) fail(path, fmt::format("cannot open: {}", std::strerror(errno)));
@@ -99,7 +103,9 @@ Journal::Journal(const std::string& path, std::uint64_t study_hash, std::uint64_
     while (good_end + kRecordHead + 8 <= file_size) {
       read_at(fd, good_end, head.data(), kRecordHead);
       const std::uint64_t size = u64(head.data() + 16);
-      if (std::memcmp(head.data(), kRecordMagic, 4) != 0 || size > file_size - good_end - kRecordHead - 8) break;
+      if (std::memcmp(head.data(), kRecordMagic, 4) != 0 || size > file_size - good_end - kRecordHead - 8 ||
+          size > kMaxRecordBytes)
+        break;
       payload.resize(size);
       char check[8];
       if (!read_at(fd, good_end + kRecordHead, payload.data(), size) ||
@@ -108,7 +114,14 @@ Journal::Journal(const std::string& path, std::uint64_t study_hash, std::uint64_
       }
       try {
         const RunRecord r = deserialise(payload);
-        index_.emplace(r.run_id, JournalEntry{good_end + kRecordHead, size, r.trace.size()});
+        // A run the study does not have is corruption: the journal ends there. A run read
+        // before keeps its first record, as append does.
+        if (r.run_id < 0 || static_cast<std::uint64_t>(r.run_id) >= runs_total) break;
+        if (!recorded_[static_cast<std::size_t>(r.run_id)]) {
+          recorded_[static_cast<std::size_t>(r.run_id)] = true;
+          entries_.push_back(JournalEntry{r.run_id, good_end + kRecordHead, static_cast<std::uint32_t>(size),
+                                          static_cast<std::uint32_t>(r.trace.size())});
+        }
       } catch (const std::runtime_error&) {
         break;
       }
@@ -144,8 +157,12 @@ void Journal::append(const RunRecord& record) {
   const std::uint64_t check = fnv1a64(payload);
   bytes.append(reinterpret_cast<const char*>(&check), 8);
 
+  if (size > kMaxRecordBytes)
+    fail(path_, fmt::format("run {}'s record is {} bytes, more than a record may hold (2 GiB)", record.run_id, size));
   const std::lock_guard lock(mutex_);
-  if (index_.count(record.run_id) != 0) return;
+  if (record.run_id < 0 || static_cast<std::size_t>(record.run_id) >= recorded_.size())
+    fail(path_, fmt::format("run {} is not a run of this study (0 to {})", record.run_id, recorded_.size() - 1));
+  if (recorded_[static_cast<std::size_t>(record.run_id)]) return;
   // One write(2) per record, at the known end: a killed process leaves whole records, or a torn
   // last one that the next open cuts off.
   std::size_t done = 0;
@@ -155,7 +172,9 @@ void Journal::append(const RunRecord& record) {
     if (n <= 0) fail(path_, fmt::format("cannot append run {}: {}", record.run_id, std::strerror(errno)));
     done += static_cast<std::size_t>(n);
   }
-  index_.emplace(record.run_id, JournalEntry{end_ + kRecordHead, size, record.trace.size()});
+  recorded_[static_cast<std::size_t>(record.run_id)] = true;
+  entries_.push_back(JournalEntry{record.run_id, end_ + kRecordHead, static_cast<std::uint32_t>(size),
+                                  static_cast<std::uint32_t>(record.trace.size())});
   end_ += bytes.size();
 }
 
@@ -164,14 +183,24 @@ void Journal::sync() {
   if (::fdatasync(fd_) != 0) fail(path_, fmt::format("cannot sync: {}", std::strerror(errno)));
 }
 
-std::map<std::int64_t, JournalEntry> Journal::index() const {
+std::vector<JournalEntry> Journal::entries() const {
+  std::vector<JournalEntry> sorted;
+  {
+    const std::lock_guard lock(mutex_);
+    sorted = entries_;
+  }
+  std::sort(sorted.begin(), sorted.end(), [](const JournalEntry& a, const JournalEntry& b) { return a.run_id < b.run_id; });
+  return sorted;
+}
+
+bool Journal::has(std::int64_t run_id) const {
   const std::lock_guard lock(mutex_);
-  return index_;
+  return run_id >= 0 && static_cast<std::size_t>(run_id) < recorded_.size() && recorded_[static_cast<std::size_t>(run_id)];
 }
 
 std::size_t Journal::size() const {
   const std::lock_guard lock(mutex_);
-  return index_.size();
+  return entries_.size();
 }
 
 RunRecord Journal::read(const JournalEntry& entry) const {

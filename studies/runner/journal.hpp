@@ -9,7 +9,7 @@
 #include "studies/runner/run_record.hpp"
 
 #include <cstdint>
-#include <map>
+#include <vector>
 #include <mutex>
 #include <string>
 
@@ -17,9 +17,10 @@ namespace cisim {
 
 /// Where a run's record lies in the journal.
 struct JournalEntry {
-  std::uint64_t offset = 0;  ///< of the record's payload
-  std::uint64_t size = 0;    ///< payload bytes
-  std::uint64_t increments = 0;
+  std::int64_t run_id = 0;
+  std::uint64_t offset = 0;     ///< of the record's payload
+  std::uint32_t size = 0;       ///< payload bytes (a record is at most 2 GiB: one MPI message)
+  std::uint32_t increments = 0;
 };
 
 /// An open journal: appends from any thread, reads by run id.
@@ -38,8 +39,10 @@ class Journal {
   void append(const RunRecord& record);
   /// Forces the appended records to disk (fdatasync). Thread-safe.
   void sync();
-  /// The records so far, by run id (a copy: safe to use while others append).
-  std::map<std::int64_t, JournalEntry> index() const;
+  /// The records so far, in run id order (a copy: safe to use while others append).
+  std::vector<JournalEntry> entries() const;
+  /// Whether run `run_id` is recorded.
+  bool has(std::int64_t run_id) const;
   /// Runs recorded so far.
   std::size_t size() const;
   /// Reads one record back. Thread-safe.
@@ -53,7 +56,8 @@ class Journal {
   std::string path_;
   int fd_ = -1;
   mutable std::mutex mutex_;
-  std::map<std::int64_t, JournalEntry> index_;
+  std::vector<JournalEntry> entries_;  // in the journal's order: 24 bytes a run
+  std::vector<bool> recorded_;         // by run id: a bit a run of the study
   std::uint64_t end_ = 0;
   int dropped_ = 0;
 };

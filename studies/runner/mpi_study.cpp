@@ -36,7 +36,7 @@ constexpr int kTagRequest = 1, kTagAssign = 2, kTagResult = 3, kTagDone = 4;
 class Dispenser {
  public:
   /// Opens the pending runs; records that come back go to `finished`.
-  void open(const std::vector<const RunPlan*>& pending, const RecordSink& finished, const StopQuery& stop) {
+  void open(const PendingRuns& pending, const RecordSink& finished, const StopQuery& stop) {
     const std::lock_guard lock(mutex_);
     pending_ = &pending;
     finished_ = finished;
@@ -53,12 +53,12 @@ class Dispenser {
     const std::lock_guard lock(mutex_);
     return state_ == State::waiting;
   }
-  /// The next run, or nullptr when none is left (or the study stops).
-  const RunPlan* take(bool remote) {
+  /// The next run's id, or -1 when none is left (or the study stops).
+  std::int64_t take(bool remote) {
     const std::lock_guard lock(mutex_);
-    if (state_ != State::open || (stop_ && stop_()) || next_ >= pending_->size()) return nullptr;
+    if (state_ != State::open || (stop_ && stop_()) || next_ >= pending_->size()) return -1;
     if (remote) ++remote_outstanding_;
-    return (*pending_)[next_++];
+    return pending_->ids[next_++];
   }
   /// A record from another rank; once closed, the study has ended and the record is dropped
   /// (not counted: the same command runs it again).
@@ -80,7 +80,7 @@ class Dispenser {
   std::mutex mutex_;
   std::condition_variable returned_;
   State state_ = State::waiting;
-  const std::vector<const RunPlan*>* pending_ = nullptr;
+  const PendingRuns* pending_ = nullptr;
   RecordSink finished_;
   StopQuery stop_;
   std::size_t next_ = 0, remote_outstanding_ = 0;
@@ -117,8 +117,7 @@ void serve_ranks(const MpiSession& mpi, Dispenser& dispenser) {
       }
     }
     while (!requesters.empty() && !dispenser.waiting()) {
-      const RunPlan* run = dispenser.take(true);
-      const std::int64_t run_id = run != nullptr ? run->run_id : -1;
+      const std::int64_t run_id = dispenser.take(true);
       MPI_Send(&run_id, 1, MPI_INT64_T, requesters.front(), kTagAssign, MPI_COMM_WORLD);
       requesters.pop_front();
     }
@@ -141,7 +140,7 @@ void run_slots(int threads, const Slot& slot) {
 
 /// A rank other than 0: asks for runs, runs them, sends their records, until none is left.
 void serve_runs(const StudySpec& study, int threads, const std::atomic<bool>* stop) {
-  const std::vector<RunPlan> plan = plan_runs(study);
+  const StudyPlan plan(study);
   StudyRunContext context(study);
   std::mutex mpi_mutex;  // MPI_THREAD_SERIALIZED: one thread at a time
   run_slots(threads, [&] {
@@ -154,7 +153,7 @@ void serve_runs(const StudySpec& study, int threads, const std::atomic<bool>* st
         MPI_Recv(&run_id, 1, MPI_INT64_T, 0, kTagAssign, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
       }
       if (run_id < 0 || static_cast<std::size_t>(run_id) >= plan.size()) return;
-      const std::string bytes = serialise(context.run(plan[static_cast<std::size_t>(run_id)]));
+      const std::string bytes = serialise(context.run(plan.run(run_id)));
       if (bytes.size() > static_cast<std::size_t>(INT_MAX))
         throw std::runtime_error("a run's record is larger than one MPI message (2 GiB)");
       const std::lock_guard lock(mpi_mutex);
@@ -213,14 +212,15 @@ StudyRunSummary run_study_mpi(const MpiSession& mpi, const StudySpec& study, con
   std::exception_ptr error;
   try {
     summary = run_study(study, output_path, options,
-                        [&](const std::vector<const RunPlan*>& pending, const RecordSink& finished, const StopQuery& stop) {
+                        [&](const PendingRuns& pending, const RecordSink& finished, const StopQuery& stop) {
                           dispenser.open(pending, finished, stop);
                           struct CloseOnExit {
                             Dispenser& d;
                             ~CloseOnExit() { d.close(); }  // the sink dies with run_study's journal
                           } closer{dispenser};
                           run_slots(threads, [&] {
-                            while (const RunPlan* run = dispenser.take(false)) finished(context.run(*run));
+                            for (std::int64_t id; (id = dispenser.take(false)) >= 0;)
+                              finished(context.run(pending.plan.run(id)));
                           });
                           dispenser.wait_until_all_returned();
                         });

@@ -40,7 +40,7 @@ struct RemoveOnExit {
 StudyMergeSummary merge_study_files(const StudySpec& study, const std::vector<std::string>& inputs,
                                     const std::string& output, StudyOutputInfo info) {
   if (inputs.empty()) throw std::runtime_error("nothing to merge: name the shards' study files");
-  const std::vector<RunPlan> plan = plan_runs(study);
+  const StudyPlan plan(study);
   const std::string identity = fmt::format("{:016x}", study_hash(study));
   std::map<std::int64_t, std::pair<RunRecord, std::string>> runs;  // run_id -> record, the file it came from
   StudyMergeSummary summary;

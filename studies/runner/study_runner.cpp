@@ -108,15 +108,15 @@ std::string complete_status(const StudyShard& shard) {
   return shard.whole() ? std::string("complete") : fmt::format("complete shard {}/{}", shard.index, shard.count);
 }
 
-void run_locally(StudyRunContext& context, const std::vector<const RunPlan*>& pending, int threads,
-                 const RecordSink& finished, const StopQuery& stop) {
+void run_locally(StudyRunContext& context, const PendingRuns& pending, int threads, const RecordSink& finished,
+                 const StopQuery& stop) {
   tbb::task_arena arena(threads > 0 ? threads : tbb::info::default_concurrency());
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pending.size(), 1),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         for (std::size_t i = range.begin(); i != range.end(); ++i) {
                           if (stop()) return;
-                          finished(context.run(*pending[i]));
+                          finished(context.run(pending[i]));
                         }
                       },
                       tbb::simple_partitioner());
@@ -126,7 +126,7 @@ void run_locally(StudyRunContext& context, const std::vector<const RunPlan*>& pe
 StudyRunSummary run_study(const StudySpec& study, const std::string& output_path, const StudyRunOptions& options) {
   StudyRunContext context(study);
   return run_study(study, output_path, options,
-                   [&](const std::vector<const RunPlan*>& pending, const RecordSink& finished, const StopQuery& stop) {
+                   [&](const PendingRuns& pending, const RecordSink& finished, const StopQuery& stop) {
                      run_locally(context, pending, options.threads, finished, stop);
                    });
 }
@@ -135,10 +135,10 @@ StudyRunSummary run_study(const StudySpec& study, const std::string& output_path
                           const RunExecutor& executor) {
   const auto start = Clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
-  const std::vector<RunPlan> plan = plan_runs(study);
+  const StudyPlan plan(study);
   const StudyShard& shard = options.shard;
   std::size_t in_scope = 0;
-  for (const RunPlan& run : plan) in_scope += shard.contains(run.run_id);
+  for (std::size_t id = 0; id < plan.size(); ++id) in_scope += shard.contains(static_cast<std::int64_t>(id));
   StudyRunSummary summary;
   summary.runs_total = in_scope;
   const std::string journal_path = output_path + ".journal";
@@ -161,10 +161,9 @@ StudyRunSummary run_study(const StudySpec& study, const std::string& output_path
     spdlog::info("continuing {}: {} of {} runs already done{}", journal_path, summary.runs_resumed, in_scope,
                  summary.torn_records ? " (a torn last record was dropped)" : "");
   }
-  const auto done_before = journal.index();
-  std::vector<const RunPlan*> pending;
-  for (const RunPlan& run : plan)
-    if (shard.contains(run.run_id) && done_before.count(run.run_id) == 0) pending.push_back(&run);
+  PendingRuns pending{plan, {}};
+  for (std::int64_t id = 0; id < static_cast<std::int64_t>(plan.size()); ++id)
+    if (shard.contains(id) && !journal.has(id)) pending.ids.push_back(id);
 
   StudyOutputInfo info{.status = "", .build_info = options.build_info, .git_commit = options.git_commit,
                        .cpu = cpu_model(), .started_utc = utc_now(), .finished_utc = "",
@@ -261,6 +260,7 @@ StudyRunSummary run_study(const StudySpec& study, const std::string& output_path
   }
   wake.notify_all();
   reporter.join();
+  std::vector<std::int64_t>().swap(pending.ids);  // 8 bytes a run that the last write does without
   if (journal_error) std::rethrow_exception(journal_error);
   if (executor_error) std::rethrow_exception(executor_error);
 

@@ -70,15 +70,24 @@ struct StudyRunSummary {
 using RecordSink = std::function<void(const RunRecord&)>;
 /// Whether to start no new run (a signal, a journal that cannot be written); thread-safe.
 using StopQuery = std::function<bool()>;
+/// The runs a sitting still has to do: their ids, in run_id order, and the plan that makes each.
+struct PendingRuns {
+  const StudyPlan& plan;
+  std::vector<std::int64_t> ids;
+  std::size_t size() const { return ids.size(); }
+  /// The plan of the i-th pending run.
+  RunPlan operator[](std::size_t i) const { return plan.run(ids[i]); }
+};
+
 /// Carries out `pending`, passing every finished record to the sink as soon as it ends; starts
 /// no new run once `stop` says so, and returns when no run is under way.
 using RunExecutor =
-    std::function<void(const std::vector<const RunPlan*>& pending, const RecordSink& finished, const StopQuery& stop)>;
+    std::function<void(const PendingRuns& pending, const RecordSink& finished, const StopQuery& stop)>;
 
 /// The default executor: the pending runs as oneTBB tasks on `threads` threads (0: one per core)
 /// of this process, in run_id order as far as the scheduler keeps it.
-void run_locally(StudyRunContext& context, const std::vector<const RunPlan*>& pending, int threads,
-                 const RecordSink& finished, const StopQuery& stop);
+void run_locally(StudyRunContext& context, const PendingRuns& pending, int threads, const RecordSink& finished,
+                 const StopQuery& stop);
 
 /// Runs (or continues) `study` (or its shard), writing `output_path` and, while running,
 /// `output_path.journal` (removed once the output is complete). Throws std::runtime_error if the

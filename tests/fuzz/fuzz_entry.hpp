@@ -90,7 +90,7 @@ inline Outcome feed_journal(const std::uint8_t* bytes, std::size_t size) {
   }
   try {
     const Journal journal(path, kStudyHash, kRuns);
-    for (const auto& [run_id, entry] : journal.index()) (void)journal.read(entry);
+    for (const cisim::JournalEntry& entry : journal.entries()) (void)journal.read(entry);
     return Outcome::accepted;
   } catch (const std::runtime_error&) {
     return Outcome::refused;

@@ -49,8 +49,15 @@ TEST_CASE("journal records round-trip, and survive a reopen", "[studies][journal
   Journal j(path, 42, 10);
   REQUIRE(j.size() == 2u);
   CHECK(j.dropped_torn_records() == 0);
-  const auto index = j.index();
-  const RunRecord r = j.read(index.at(3));
+  const std::vector<JournalEntry> entries = j.entries();  // in run id order, whatever the order written
+  REQUIRE(entries.size() == 2u);
+  CHECK(entries[0].run_id == 1);
+  REQUIRE(entries[1].run_id == 3);
+  CHECK(j.has(3));
+  CHECK_FALSE(j.has(2));
+  CHECK_FALSE(j.has(10));  // beyond the study
+  CHECK_FALSE(j.has(-1));
+  const RunRecord r = j.read(entries[1]);
   CHECK(r.seed == 1003u);
   CHECK(r.status == InsertionStatus::blocked);
   CHECK(r.failure_kind == SolveFailureKind::no_dynamic_step);
@@ -60,7 +67,7 @@ TEST_CASE("journal records round-trip, and survive a reopen", "[studies][journal
   REQUIRE(r.trace.size() == 5u);
   CHECK(r.trace.values[trace_insertion_force_mN][4] == 304.0);
   CHECK(r.trace.tip_position_mm[14] == 4.0);
-  CHECK(index.at(3).increments == 5u);
+  CHECK(entries[1].increments == 5u);
 }
 
 TEST_CASE("a torn last record is cut off, the records before it stay", "[studies][journal]") {
@@ -91,4 +98,18 @@ TEST_CASE("another study's journal is refused, naming the file", "[studies][jour
   { Journal j(path, 7, 4); }
   CHECK_THROWS_WITH(Journal(path, 8, 4), Catch::Contains("s.h5.journal") && Catch::Contains("another study"));
   CHECK_THROWS_WITH(Journal(path, 7, 5), Catch::Contains("another study"));
+}
+
+TEST_CASE("a run the study does not have is refused", "[studies][journal]") {
+  test::TempDir dir;
+  const std::string path = dir.file("s.h5.journal");
+  {
+    Journal j(path, 7, 4);
+    CHECK_THROWS_WITH(j.append(sample_record(4, 1)), Catch::Contains("run 4 is not a run of this study (0 to 3)"));
+    CHECK_THROWS_WITH(j.append(sample_record(-1, 1)), Catch::Contains("not a run of this study"));
+    j.append(sample_record(2, 1));
+  }
+  Journal j(path, 7, 4);
+  CHECK(j.size() == 1u);
+  CHECK(j.has(2));
 }
