@@ -80,6 +80,18 @@ KeyName as_written(const Fields& f) {
   return [&f](std::string_view stem) { return std::string(leaf(f.at(stem))); };
 }
 
+/// Fills a table whose keys all fill members of T ([load], [solver], [contact], [membrane]), then
+/// runs its several-key check, if it has one.
+template <class T>
+T read_members(const toml::table& table, const std::vector<KeySpec>& specs, const std::vector<MemberKey<T>>& keys,
+               const std::string& path, const Source& src, std::optional<KeysProblem> (*check)(const T&) = nullptr) {
+  const Fields f = read_fields(table, specs, path, src);
+  T out;
+  copy_members(f, keys, out);
+  if (check != nullptr) fail_on(check(out), f, src);
+  return out;
+}
+
 /// Fills one section from its table.
 SectionSpec read_section(const toml::table& table, const std::string& path, const Source& src) {
   const Fields f = read_fields(table, section_specs(), path, src);
@@ -128,23 +140,6 @@ BaseSpec read_base(const toml::table& table, const Source& src) {
          fmt::format("must not be parallel to axis [{}, {}, {}]", axis[0], axis[1], axis[2]));
   base.normal = normalised(n);
   return base;
-}
-
-/// Fills the tip loads from [load].
-LoadSpec read_load(const toml::table& table, const Source& src) {
-  const Fields f = read_fields(table, load_specs(), "load", src);
-  LoadSpec load;
-  copy_members(f, load_keys(), load);
-  return load;
-}
-
-/// Fills the solver settings from [solver].
-SolverSpec read_solver(const toml::table& table, const Source& src) {
-  const Fields f = read_fields(table, solver_specs(), "solver", src);
-  SolverSpec solver;
-  copy_members(f, solver_keys(), solver);
-  fail_on(solver_problem(solver), f, src);
-  return solver;
 }
 
 /// The unit vector along a Vector3 key; zero is refused.
@@ -211,23 +206,6 @@ CochleaSpec read_cochlea(const toml::table& table, const Source& src) {
   return c;
 }
 
-/// Fills the contact settings from [contact].
-ContactSpec read_contact(const toml::table& table, const Source& src) {
-  const Fields f = read_fields(table, contact_specs(), "contact", src);
-  ContactSpec c;
-  copy_members(f, contact_keys(), c);
-  fail_on(contact_problem(c), f, src);
-  return c;
-}
-
-/// Fills the membrane's settings from [membrane].
-MembraneSpec read_membrane(const toml::table& table, const Source& src) {
-  const Fields f = read_fields(table, membrane_specs(), "membrane", src);
-  MembraneSpec m;
-  copy_members(f, membrane_keys(), m);
-  return m;
-}
-
 /// Fills the insertion from [insertion]; the depth must leave the tool outside the entry.
 InsertionSpec read_insertion(const toml::table& table, const Source& src, double implant_length_mm) {
   const Fields f = read_fields(table, insertion_specs(), "insertion", src);
@@ -251,15 +229,16 @@ BeamScene read_scene(const toml::table& root, const Source& src) {
   scene.source_name = src.name;
   scene.implant = read_implant(*f.table("implant"), src);
   scene.base = read_base(table_or_empty(f.table("base")), src);
-  scene.load = read_load(table_or_empty(f.table("load")), src);
-  scene.solver = read_solver(table_or_empty(f.table("solver")), src);
+  scene.load = read_members(table_or_empty(f.table("load")), load_specs(), load_keys(), "load", src);
+  scene.solver = read_members(table_or_empty(f.table("solver")), solver_specs(), solver_keys(), "solver", src,
+                              solver_problem);
   if (const toml::table* cochlea = f.table("cochlea")) {
     scene.has_cochlea = true;
     scene.cochlea = read_cochlea(*cochlea, src);
   }
   if (const toml::table* contact = f.table("contact")) {
     scene.has_contact = true;
-    scene.contact = read_contact(*contact, src);
+    scene.contact = read_members(*contact, contact_specs(), contact_keys(), "contact", src, contact_problem);
     // Contact is with the cochlea's walls: without them it would silently do nothing. Reported
     // at the table itself (its '['), as a missing key of it would be.
     if (!scene.has_cochlea)
@@ -271,7 +250,7 @@ BeamScene read_scene(const toml::table& root, const Source& src) {
     }
   }
   if (const toml::table* membrane = f.table("membrane")) {
-    scene.membrane = read_membrane(*membrane, src);
+    scene.membrane = read_members(*membrane, membrane_specs(), membrane_keys(), "membrane", src);
     // A [membrane] that nothing would use is a mistake the user should hear of.
     if (!scene.has_contact)
       fail(src, membrane->source().begin, f.at("membrane").key,
