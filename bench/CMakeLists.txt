@@ -10,6 +10,7 @@ add_executable(cisim_bench
   engine/bench_insertion.cpp
   engine/bench_membrane.cpp
   studies/bench_study.cpp
+  studies/bench_scene_patch.cpp
 )
 target_include_directories(cisim_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(cisim_bench PRIVATE CISIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

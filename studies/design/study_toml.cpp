@@ -259,8 +259,8 @@ double centre(const ParameterSpec& p) {
 
 /// Grid values checked up front, per parameter: every value of a list up to this long; of a longer
 /// one (a fine range), its smallest, its largest and values evenly spread between. Each check
-/// builds a scene (0.3 ms): a range of 10^6 steps took 5 min to check, and 23 s under ASan to
-/// reach a refused value 8000 steps in. Any value left unchecked that the scene refuses fails its
+/// made a scene from its text (0.3 ms then, 20 us now that it patches the parsed scene): a range
+/// of 10^6 steps took 5 min to check, and 23 s under ASan to reach a refused value 8000 steps in. Any value left unchecked that the scene refuses fails its
 /// own runs, with the scene's message (README, "Studies").
 constexpr std::size_t kCheckedGridValues = 200;
 
