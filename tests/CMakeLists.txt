@@ -65,6 +65,7 @@ add_executable(cisim_tests
   validation/test_contact_validation.cpp
   validation/test_membrane_validation.cpp
   engine/membrane/test_membrane_contact.cpp
+  engine/membrane/test_membrane_model.cpp
   studies/test_cli.cpp
   studies/test_sensitivity.cpp
   studies/design/test_design.cpp
