@@ -1,6 +1,7 @@
 #pragma once
 /// @file test_meshes.hpp
-/// @brief Walls with known geometry for contact tests: a plane, a faceted cylinder and a V-groove.
+/// @brief Walls with known geometry for contact tests: a plane, a faceted cylinder, a V-groove and a
+/// post with a V-shaped waist.
 
 #include "engine/geometry/triangle_mesh.hpp"
 
@@ -57,6 +58,27 @@ inline TriangleMesh cylinder_mesh(double r, double a, double b, int segments, in
         m.triangles.push_back({p0, p1, q1});
         m.triangles.push_back({p0, q1, q0});
       }
+    }
+  return m;
+}
+
+/// A post along z with a V-shaped waist: a faceted cylinder (`segments` facets) of radius r at
+/// z = 0 widening to r + h tan(slope) at z = +-h, with outward normals. A rod wound round it at
+/// z = 0 lies in a channel whose bottom is a ridge of vertices, and touches both of its faces.
+inline TriangleMesh waisted_post_mesh(double r, double half_height, double slope_rad, int segments) {
+  TriangleMesh m;
+  m.name = "waisted post";
+  const double radius[3] = {r + half_height * std::tan(slope_rad), r, r + half_height * std::tan(slope_rad)};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const double phi = (j + 0.5) * 2.0 * std::numbers::pi / segments;
+      m.vertices_mm.push_back({radius[i] * std::cos(phi), radius[i] * std::sin(phi), half_height * (i - 1)});
+    }
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const int p0 = i * segments + j, p1 = i * segments + (j + 1) % segments;
+      m.triangles.push_back({p0, p1, p1 + segments});  // outward, as cylinder_mesh's
+      m.triangles.push_back({p0, p1 + segments, p0 + segments});
     }
   return m;
 }

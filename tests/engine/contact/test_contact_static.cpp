@@ -187,8 +187,8 @@ namespace {
 
 /// Pull at the clamp over the tip load in the capstan scene, and the tip's final angle about
 /// the post.
-std::pair<double, double> capstan_ratio(double stretch, double mu) {
-  const cisim::test::CapstanScene c = cisim::test::capstan_scene(stretch, mu);
+std::pair<double, double> capstan_ratio(double stretch, double mu, int elements = 80, double channel_slope_rad = 0.0) {
+  const cisim::test::CapstanScene c = cisim::test::capstan_scene(stretch, mu, elements, channel_slope_rad);
   const ContactStaticResult r = cisim::solve_contact_static(c.model, c.load, cisim::SolverSpec{}, c.contact, c.wall);
   INFO("stretch " << stretch << ": " << cisim::describe(r.failure));
   REQUIRE(r.converged);
@@ -220,6 +220,22 @@ TEST_CASE("A soft rod drawn around a rigid post follows the capstan law", "[cont
   // EI / (R^2 T0), and the softer rod follows the string's law to 1e-3.
   CHECK(std::abs(error[1]) < 0.5 * std::abs(error[0]));
   CHECK(std::abs(error[1]) < 1e-3);
+}
+
+TEST_CASE("A rod drawn in a V-shaped channel follows the V-belt's capstan law", "[contact][validation]") {
+  // The ridge capstan: every collision point presses both faces of the channel, 20 deg off the
+  // radial direction, along a ridge of vertices. Each face takes N / (2 cos 20 deg) of the radial
+  // load N, so the friction acts as mu / cos(20 deg), 6.4 % more than on the round post: the
+  // pull is 3 % above the plain capstan's.
+  const double mu = 0.3, slope = 20.0 * std::numbers::pi / 180.0;
+  const auto [ratio, tip_angle] = capstan_ratio(0.024, mu, 40, slope);
+  const double delta = 0.5 * std::numbers::pi - tip_angle;
+  auto law = [&](double m) { return (std::cos(delta) + m * std::sin(delta)) * std::exp(m * tip_angle); };
+  const double v_belt = law(mu / std::cos(slope)), round_post = law(mu);
+  INFO("pull / T0 " << ratio << ", tip at " << tip_angle << " rad; V-belt law " << v_belt << ", round post's "
+                    << round_post);
+  CHECK(std::abs(ratio / v_belt - 1.0) < 3e-3);
+  CHECK(ratio / round_post - 1.0 > 0.02);
 }
 
 TEST_CASE("One linearisation per step: its error against the coupled solve is measured", "[contact][validation]") {
