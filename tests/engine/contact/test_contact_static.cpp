@@ -228,7 +228,9 @@ TEST_CASE("A rod drawn in a V-shaped channel follows the V-belt's capstan law", 
   // load N, so the friction acts as mu / cos(20 deg), 6.4 % more than on the round post: the
   // pull is 3 % above the plain capstan's.
   const double mu = 0.3, slope = 20.0 * std::numbers::pi / 180.0;
-  const auto [ratio, tip_angle] = capstan_ratio(0.024, mu, 40, slope);
+  // Plain variables, not a structured binding: clang 14 cannot capture one in the lambda.
+  const std::pair<double, double> pull = capstan_ratio(0.024, mu, 40, slope);
+  const double ratio = pull.first, tip_angle = pull.second;
   const double delta = 0.5 * std::numbers::pi - tip_angle;
   auto law = [&](double m) { return (std::cos(delta) + m * std::sin(delta)) * std::exp(m * tip_angle); };
   const double v_belt = law(mu / std::cos(slope)), round_post = law(mu);
