@@ -34,6 +34,18 @@ void for_each_number(Scene& scene, Found&& found) {
   });
 }
 
+/// Calls use(path, spec, pointer) for the scene's number at `path`; false if it has none.
+template <class Scene, class Use>
+bool with_number(Scene& scene, std::string_view path, Use&& use) {
+  bool found = false;
+  for_each_number(scene, [&](const std::string& p, const KeySpec& spec, auto* member) {
+    if (found || p != path) return;
+    found = true;
+    use(p, spec, member);
+  });
+  return found;
+}
+
 /// The canonical name of a table's key by its stem ("target_depth" -> "target_depth_mm").
 std::string canonical_in(std::span<const KeySpec> specs, std::string_view stem) {
   for (const KeySpec& spec : specs)
@@ -58,28 +70,20 @@ std::vector<std::string> scene_number_paths(const BeamScene& scene) {
 }
 
 bool scene_has_number(const BeamScene& scene, std::string_view path, bool* integer) {
-  bool found = false;
-  for_each_number(scene, [&](const std::string& p, const KeySpec& spec, const auto*) {
-    if (found || p != path) return;
-    found = true;
+  return with_number(scene, path, [&](const std::string&, const KeySpec& spec, const auto*) {
     if (integer != nullptr) *integer = spec.kind == Kind::Integer;
   });
-  return found;
 }
 
 double scene_number(const BeamScene& scene, std::string_view path) {
   double value = std::nan("");
-  for_each_number(scene, [&](const std::string& p, const KeySpec&, const auto* member) {
-    if (p == path) value = static_cast<double>(*member);
-  });
+  with_number(scene, path,
+              [&](const std::string&, const KeySpec&, const auto* member) { value = static_cast<double>(*member); });
   return value;
 }
 
 void set_scene_number(BeamScene& scene, std::string_view path, double value, const std::string& source_name) {
-  bool found = false;
-  for_each_number(scene, [&](const std::string& p, const KeySpec& spec, auto* member) {
-    if (found || p != path) return;
-    found = true;
+  const bool found = with_number(scene, path, [&](const std::string& p, const KeySpec& spec, auto* member) {
     using Number = std::remove_pointer_t<decltype(member)>;
     // An integer key takes the nearest integer, checked before it is narrowed to an int.
     const double x = std::is_same_v<Number, int> && std::isfinite(value) ? std::round(value) : value;
