@@ -267,7 +267,7 @@ bool exact_step_for_states(const StepContext& ctx, BeamWorkspace& ws, ContactWor
 /// Solves the contact problem of the current linearisation and applies the Newton update, moving
 /// no node farther than `update_limit_mm`.
 bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, double update_limit_mm,
-                           double contact_tolerance, NewtonOutcome& out) {
+                           ContactTolerance contact_tolerance, NewtonOutcome& out) {
   constexpr double max_rotation_step_rad = 1.0;
   assemble_step_tangent(ctx, ws);                                             // K, exact
   if (!kernels::factorize(ws.stiffness, ws.factor)) {                         // O(n) block LU
@@ -351,7 +351,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
     contact::PgsReport report;
     int rounds = 0;
     contact::PgsOptions pgs = ctx.pgs;
-    pgs.tolerance = contact_tolerance;
+    pgs.tolerance = contact_tolerance.stop;
     pgs.refine_converged = true;  // a warm start that meets the tolerance still improves (no stall)
     cw.delassus_stiffness = &ws.stiffness;  // the K of ws.factor, which made W: Newton's banded step
     report = solve_iterate_contacts(cw, k, pgs, 0.1 * ctx.spec.penetration_tolerance_mm, rounds);  // Signorini-Coulomb
@@ -367,6 +367,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
                   report.newton_iterations, report.iterations, report.polishes_accepted, report.residual,
                   report.converged ? "" : " (not converged)");
     out.contact_residual = report.residual;
+    out.contact_loose = contact_tolerance.stop > contact_tolerance.tight;
     if (!report.converged) out.contact_converged = false;
     if (report.non_finite) {
       out.reason = "the contact solve produced a non-finite force";
@@ -374,7 +375,7 @@ bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWor
     }
     double exact_residual = 0.0;
     exact = stabilised && out.slow && ctx.exact_steps &&
-            exact_step_for_states(ctx, ws, cw, k, contact_tolerance, exact_residual);  // the true tangent's step
+            exact_step_for_states(ctx, ws, cw, k, contact_tolerance.stop, exact_residual);  // the true tangent's step
     if (exact) {  // its forces are the step's, solved to the tolerance
       ++out.exact_steps;
       out.contact_residual = exact_residual;
@@ -428,6 +429,8 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
                                   double update_limit_mm,
                                   std::vector<double>& history) {
   constexpr double kMostSqueeze = 30.0;   // the largest contact force over the largest applied force
+  // The loosest contact solve of an iterate far from balance (the scene's tolerance is tighter).
+  constexpr double kLoosestContactTolerance = 1e-4;
   NewtonOutcome out;
   const bool single = ctx.spec.mode == "single_linearisation";
   for (int it = 0;; ++it) {
@@ -461,7 +464,10 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
                                     check.residual <= std::sqrt(ctx.solver.residual_tolerance)) ||
                                    no_progress;
     const bool balanced = check.residual <= ctx.solver.residual_tolerance || at_rounding_floor;
-    const bool contact_ok = out.contact_converged || out.contact_residual <= 10.0 * ctx.spec.tolerance;
+    // Forces solved to a loose tolerance (far from balance, below) do not make a result: the
+    // next iterate solves them tight.
+    const bool contact_ok =
+        !out.contact_loose && (out.contact_converged || out.contact_residual <= 10.0 * ctx.spec.tolerance);
     if ((it > 0 || cw.contacts.empty()) && balanced && check.max_penetration_mm <= ctx.spec.penetration_tolerance_mm &&
         contact_ok) {
       // Balanced, but not with a squeeze no push could make: such a state is not a result (a
@@ -486,17 +492,28 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
       return out;
     }
     if (it == ctx.solver.max_iterations) {
-      out.reason = fmt::format("no convergence in {} iterations (residual {:.3e}, penetration {:.3e} mm{})", it,
+      out.reason = fmt::format("no convergence in {} iterations (residual {:.3e}, penetration {:.3e} mm{}{})", it,
                                check.residual, check.max_penetration_mm,
-                               out.contact_converged ? "" : ", contact solve hit its iteration cap");
+                               out.contact_converged ? "" : ", contact solve hit its iteration cap",
+                               out.contact_loose ? ", the last contact forces solved loosely, as far from balance" : "");
       return out;
     }
     out.contact_converged = true;  // judged on this iteration's solve
+    out.contact_residual = 0.0;
+    out.contact_loose = false;
     // The contact forces are solved tighter than the out-of-balance force they must remove: a
     // solve that stops at its own tolerance when Newton is already below it leaves the forces
     // as they were, and Newton stalls a few times above its tolerance (it did, at 5e-6 against
-    // 1e-6, in the built-in insertion at mu = 0.05 in the first turn).
-    const double contact_tolerance = std::min(ctx.spec.tolerance, std::max(1e-10, 1e-2 * check.residual));
+    // 1e-6, in the built-in insertion at mu = 0.05 in the first turn). Far from balance they need
+    // not be as tight as the scene's tolerance (an inexact Newton): the ridge capstan's contact
+    // Newton stalled near 1e-7 at outer residuals of 1e-3 to 1e-2, and the sweeps after it spent
+    // 1000 passes each to reach the scene's 1e-8. So the solve stops at 1e-2 of the residual (at
+    // most kLoosestContactTolerance); such forces do not make a result (contact_ok above), and the
+    // iterate after them, nearer balance, solves tight. The single linearisation's one solve is
+    // its result: tight.
+    const double tight = std::min(ctx.spec.tolerance, std::max(1e-10, 1e-2 * check.residual));
+    const ContactTolerance contact_tolerance{
+        single ? tight : std::max(tight, std::min(kLoosestContactTolerance, 1e-2 * check.residual)), tight};
     // The residual of two iterations back, to 1e-6: the iterates cycle. A point on the crease of
     // two faces that are closest in turn is pushed out along one normal, then the other (a soft
     // array along the wall at mu = 0.05 swapped its 107 contacts' planes so, at a residual of 4.95,

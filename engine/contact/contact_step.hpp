@@ -161,7 +161,8 @@ struct NewtonOutcome {
   double residual = 0.0;
   int contact_iterations = 0;
   bool contact_converged = true;
-  double contact_residual = 0.0;
+  double contact_residual = 0.0;  ///< the last contact solve's (0 with no contact)
+  bool contact_loose = false;     ///< the last solve's tolerance was looser than the tight one (ContactTolerance)
   int squeezes_released = 0;        ///< points whose walls' undetermined squeeze was removed (contact_squeeze.hpp)
   double largest_squeeze_N = 0.0;   ///< the most normal force so removed at one point
   std::string reason;
@@ -256,9 +257,14 @@ StabilityCheck check_stability(const StepContext& ctx, BeamWorkspace& ws, Contac
 /// Every contact left out is open at the solution, so it is the whole problem's solution.
 contact::PgsReport solve_iterate_contacts(ContactWorkspace& cw, int rows_per_contact, const contact::PgsOptions& options,
                                           double closing_tolerance_mm, int& rounds);
+/// How tightly an iterate's contact problem is solved (dimensionless, coulomb_pgs.hpp's residual).
+struct ContactTolerance {
+  double stop;   ///< the solve's own tolerance: looser than `tight` far from balance
+  double tight;  ///< what the forces of a result are solved to
+};
 /// Stage: linearise, build W, solve the contact problem, update.
 bool contact_newton_update(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, double update_limit_mm,
-                           double contact_tolerance, NewtonOutcome& out);
+                           ContactTolerance contact_tolerance, NewtonOutcome& out);
 /// Newton with contact for one load (or time) step, to convergence or failure.
 NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, ContactWorkspace& cw, double load_factor,
                                   double update_limit_mm,

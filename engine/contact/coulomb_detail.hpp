@@ -33,6 +33,8 @@ double residual_with_scales(const ContactProblem& p, const ResidualScales& s, co
                             double force_floor_N, double* force_scale_out);
 /// u = W lambda + b from raw pointers (each row a contiguous, vectorised dot product).
 void displacement_into(const ContactProblem& p, const double* force, double* u);
+/// W x alone (no b): the displacement a force change x adds, which is linear in it.
+void delassus_times(const ContactProblem& p, const double* x, double* out);
 /// The exact solution for a guessed active set and stick/slip states, refined by a few active-set
 /// rounds; replaces force and u when it is feasible and lowers the residual.
 bool polish_active_set(const ContactProblem& p, const PgsOptions& options, const ResidualScales& scales,

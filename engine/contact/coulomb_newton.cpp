@@ -171,6 +171,7 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
   double* trial = ws.newton_trial_force.data();
   double* trial_u = ws.newton_trial_displacement.data();
   double* best = ws.newton_best_force.data();
+  double* step_u = ws.newton_step_displacement.data();
   std::copy(force, force + rows, best);
   double best_residual = residual;
   // The iterate, from the warm start.
@@ -219,10 +220,15 @@ int semismooth_newton(const ContactProblem& p, const PgsOptions& options, const 
         for (int r = 0; r < rows; ++r) J[static_cast<long>(r) * rows + r] += std::max(1e-13 * largest, shift);
         if (!solve_dense_without_unit_rows(J, step, rows, ws.newton_coupled_row.data())) break;
       }
+      // u is linear in lambda: W step once, and each trial of the line search is O(rows), not a
+      // product with W (4.4 trials an iteration in the ridge capstan, 41 % of its time so).
+      delassus_times(p, step, step_u);
       double t = 1.0;
       for (int back = 0; back < 30; ++back, t *= 0.5) {
-        for (int r = 0; r < rows; ++r) trial[r] = l[r] + t * step[r];
-        displacement_into(p, trial, trial_u);
+        for (int r = 0; r < rows; ++r) {
+          trial[r] = l[r] + t * step[r];
+          trial_u[r] = lu[r] + t * step_u[r];
+        }
         natural_map(p, trial, trial_u, F);
         trial_merit = squared_norm(F, rows);
         const double reference = *std::max_element(merits, merits + kMeritMemory);

@@ -341,7 +341,7 @@ void PgsWorkspace::reserve(int contacts, int rows_per_contact) {
   polish_force.reserve(rows);
   polish_displacement.reserve(rows);
   for (auto* v : {&newton_force, &newton_displacement, &newton_residual, &newton_step, &newton_trial_force,
-                  &newton_trial_displacement, &newton_best_force})
+                  &newton_trial_displacement, &newton_best_force, &newton_step_displacement})
     v->reserve(rows);
   newton_matrix.reserve(rows * rows);
   newton_coupled_row.reserve(rows);
@@ -456,7 +456,7 @@ PgsReport solve_contact_pgs(const ContactProblem& problem, const PgsOptions& opt
     workspace.newton_matrix.resize(rows <= options.newton_late_max_rows ? r * r : 0);
     workspace.newton_coupled_row.resize(r);
     for (auto* v : {&workspace.newton_residual, &workspace.newton_step, &workspace.newton_trial_force,
-                    &workspace.newton_trial_displacement, &workspace.newton_best_force, &workspace.newton_force,
+                    &workspace.newton_trial_displacement, &workspace.newton_best_force, &workspace.newton_step_displacement, &workspace.newton_force,
                     &workspace.newton_displacement})
       v->resize(r);
     report.newton_iterations += semismooth_newton(problem, options, scales, force, u, report.residual, workspace);

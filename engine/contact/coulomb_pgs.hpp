@@ -197,7 +197,7 @@ struct PgsWorkspace {
   std::vector<double> polish_direction; ///< per slip contact: mu times the unit slip-force direction
   std::vector<double> newton_matrix;    ///< the Newton step's generalised Jacobian, rows x rows
   std::vector<double> newton_force, newton_displacement, newton_residual, newton_step, newton_trial_force,
-      newton_trial_displacement, newton_best_force;  ///< rows values each: iterate, its u, phi, step, ...
+      newton_trial_displacement, newton_best_force, newton_step_displacement;  ///< rows values each: iterate, its u, phi, step, ...
   std::vector<int> newton_coupled_row;  ///< the Jacobian's rows that are not unit rows (open contacts')
   /// The banded Newton step's (coulomb_newton_banded.cpp): the augmented matrix in band storage,
   /// its right-hand side, per row its unknown's position, per contact its Jacobian blocks.

@@ -77,4 +77,12 @@ void displacement_into(const ContactProblem& p, const double* force, double* u) 
   for (int i = 0; i < rows; ++i) u[i] = p.free_displacement_mm[i] + w.row(i).dot(l);
 }
 
+void delassus_times(const ContactProblem& p, const double* x, double* out) {
+  const int rows = p.rows();
+  if (rows == 0) return;
+  const RowMajorMap w(p.delassus_mm_per_N.data(), rows, rows);
+  const VectorMap v(x, rows);
+  for (int i = 0; i < rows; ++i) out[i] = w.row(i).dot(v);
+}
+
 }  // namespace cisim::contact::detail

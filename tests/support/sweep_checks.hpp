@@ -57,6 +57,19 @@ path = "implant.sections[0].youngs_modulus_MPa"
 values = [250.0]
 )";
 
+/// kStudy with `repetitions` tilted repetitions a cell instead of 3 (4 cells, 4 x repetitions
+/// runs): a study long enough to be stopped part way, by a kill or a full disk. kStudy itself is
+/// over in a fraction of a second: its one-iteration runs fail at their first contact, in 20-40
+/// increments, since an iterate's contact forces solved loosely far from balance do not end a step
+/// (contact_newton.cpp). Before that, one iteration could end a time step in contact, and each
+/// of them crawled on for 6000 time steps.
+inline std::string study_with_repetitions(int repetitions) {
+  std::string text = kStudy;
+  const std::string from = "count = 3\n";
+  text.replace(text.find(from), from.size(), "count = " + std::to_string(repetitions) + "\n");
+  return text;
+}
+
 /// Whether a dataset holds a wall-clock time (the one thing that differs between reruns).
 inline bool is_timing(const std::string& path) { return path.find("wall_time_s") != std::string::npos; }
 

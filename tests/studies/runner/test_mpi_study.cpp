@@ -113,7 +113,7 @@ TEST_CASE("mpirun with 2 and 3 ranks gives the data of -j 1, bit for bit", "[stu
 TEST_CASE("a job that loses a rank, or all of them, continues with the same command to the same data",
           "[studies][mpi]") {
   TempDir dir;
-  std::ofstream(dir.file("study.toml")) << kStudy;
+  std::ofstream(dir.file("study.toml")) << cisim::test::study_with_repetitions(200);  // 800 runs: killed part way
   REQUIRE(cisim_in(dir, "sweep study.toml -o reference.h5 -j 1 -q") == 0);
   for (const bool whole_job : {false, true}) {
     INFO((whole_job ? "every process of the job killed" : "worker rank 1 killed"));
@@ -140,7 +140,8 @@ TEST_CASE("a job that loses a rank, or all of them, continues with the same comm
     require_same_data(dir.file("reference.h5"), dir.file(out));
     const cisim::h5::Reader r(dir.file(out));
     const auto ids = r.read_int64("/runs/summary/run_id");
-    CHECK(std::set<std::int64_t>(ids.begin(), ids.end()).size() == 12u);  // none lost, none twice
+    CHECK(ids.size() == 800u);
+    CHECK(std::set<std::int64_t>(ids.begin(), ids.end()).size() == 800u);  // none lost, none twice
   }
 }
 

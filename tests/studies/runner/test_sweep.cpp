@@ -194,14 +194,11 @@ values = [8.0]
 TEST_CASE("a full disk stops a study with a clean error, and the same command continues to the same data",
           "[studies][sweep]") {
   // A file size limit (ulimit -f, with SIGXFSZ ignored) makes writes fail as a full disk does:
-  // EFBIG for ENOSPC. At 64 KB the study file's first snapshot fails; at 768 KB one of the
-  // journal's first runs does (1 MB before the work budget: the one-iteration runs then went on to
-  // 6000 time steps; with the budget they stopped after 4800 iterations, and the third run failed;
-  // since the guide tube's penalty is continuous they spend 6000 time steps again, and the second
-  // fails).
-  // Before, HDF5's exit handler then crashed closing the file whose flush had failed.
+  // EFBIG for ENOSPC. At 64 KB the study file's first snapshot fails; at 768 KB the journal does,
+  // part way (800 runs; at run 245 of the 400-run study). Before, HDF5's exit handler then crashed
+  // closing the file whose flush had failed.
   TempDir dir;
-  std::ofstream(dir.file("study.toml")) << kStudy;
+  std::ofstream(dir.file("study.toml")) << cisim::test::study_with_repetitions(200);
   REQUIRE(cisim_in(dir, "sweep study.toml -o reference.h5 -j 1 -q") == 0);
   for (const int limit_kb : {64, 768}) {
     const std::string out = fmt::format("full{}.h5", limit_kb);
@@ -221,15 +218,14 @@ TEST_CASE("a full disk stops a study with a clean error, and the same command co
     REQUIRE(std::filesystem::exists(dir.file(out + ".journal")));
     std::string resumed;
     REQUIRE(cisim_in(dir, "sweep study.toml -o " + out + " -j 2", &resumed) == 0);
-    // Some runs were journaled before the limit, not all (how many depends on their traces' length:
-    // 2 before the guide tube's penalty was made continuous, 1 since).
+    // Some runs were journaled before the limit, not all (how many depends on their traces' length).
     if (limit_kb == 768) {
-      const std::size_t at = resumed.find(" of 12 runs already done");
+      const std::size_t at = resumed.find(" of 800 runs already done");
       REQUIRE(at != std::string::npos);
       const std::size_t from = resumed.find_last_not_of("0123456789", at - 1) + 1;
       const int done = std::stoi(resumed.substr(from, at - from));
       CHECK(done >= 1);
-      CHECK(done < 12);
+      CHECK(done < 800);
     }
     require_same_data(dir.file("reference.h5"), dir.file(out));
   }
@@ -437,8 +433,16 @@ TEST_CASE("a study's failed runs are drawn one picture a run, each repeated to t
 /// cochlea moved, peak push by at most 2.0 % (run 8, 20 deg mu 0.2: 62.32 to 61.06 mN), peak wall
 /// force by at most 6.6 % (run 10, 20 deg mu 0.45, stick-slip into the force limit: 201.8 to 215.1
 /// mN), the blocked runs' depths by at most 0.23 mm (run 10: 16.945 to 16.711 mm); the 6 runs at
-/// 80 deg kept every bit. Update it only on purpose, saying why.
-constexpr std::uint64_t kBuiltinSliceHash = 0x93310668cc4754f2ull;
+/// 80 deg kept every bit. Then (0x93310668cc4754f2 before) an outer iterate far from balance
+/// solves its contacts to 1e-2 of its residual, not to the scene's tolerance, and such forces end
+/// no step (contact_newton.cpp; results/pareto.md, "Contact solves as loose as the iterate"):
+/// every status stayed; the completed runs' peak push moved by at most 1.9 % (run 8, 20 deg mu
+/// 0.2: 61.06 to 62.22 mN; run 1, 0 deg mu 0.1: 24.73 to 24.38), the peak wall force by at most
+/// 5.8 % (run 10, 20 deg mu 0.45, stick-slip into the force limit: 215.1 to 202.6 mN), the
+/// blocked runs' depths by at most 0.26 mm (run 11: 15.247 to 14.992 mm), all within the spread
+/// of the stick-slip paths (results/pareto.md); the 6 runs at 80 deg kept every bit. Run time
+/// 255.8 -> 161.8 s. Update it only on purpose, saying why.
+constexpr std::uint64_t kBuiltinSliceHash = 0x6bc52fc9c671b72cull;
 
 TEST_CASE("every run of the built-in study ends by a physical rule, none failed", "[studies][sweep][builtin]") {
   // Issue 15: "Every run of the built-in study either completes or ends by a physical rule", and
