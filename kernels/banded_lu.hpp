@@ -18,6 +18,11 @@ inline long banded_index(int r, int c, int kl, int ku) {
 /// Solves a x = b in place: a is n rows of banded_row_width(kl, ku) doubles (entry (r, c) at
 /// banded_index, columns r - kl .. r + ku set, the kl beyond them zero; overwritten), b becomes
 /// x. False if a pivot vanishes or is not finite.
+/// Each row's elimination stops at the pivot row's last nonzero entry (the same bits as the full
+/// band's, which solve_banded_in_place_reference keeps for the tests).
 bool solve_banded_in_place(double* a, double* b, int n, int kl, int ku);
+
+/// The same elimination over the whole band, zeros included: the reference of the tests.
+bool solve_banded_in_place_reference(double* a, double* b, int n, int kl, int ku);
 
 }  // namespace cisim::kernels

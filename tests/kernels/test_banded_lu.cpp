@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -70,4 +71,37 @@ TEST_CASE("banded LU refuses a singular matrix and a NaN", "[kernels][banded_lu]
   for (int r = 0; r < n; ++r) band[cisim::kernels::banded_index(r, r, kl, ku)] = 1.0;
   band[cisim::kernels::banded_index(3, 3, kl, ku)] = std::nan("");
   CHECK_FALSE(cisim::kernels::solve_banded_in_place(band.data(), b.data(), n, kl, ku));
+}
+
+TEST_CASE("banded LU that stops at each row's last nonzero gives the full band's bits", "[kernels][banded_lu]") {
+  // The contact Newton's matrices: a band as wide as the widest node, most rows ending well
+  // inside it. Here each row keeps a random length of its band (the rest zero), and some rows
+  // their whole band, so that pivoting swaps short rows with long ones and fill-in lengthens them.
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int compared = 0;
+  for (int n : {3, 40, 300})
+    for (auto [kl, ku] : {std::pair{1, 1}, std::pair{4, 2}, std::pair{12, 12}, std::pair{30, 30}}) {
+      Banded m = random_banded(n, kl, ku, rng);
+      std::uniform_int_distribution<int> keep(0, kl + ku);
+      for (int r = 0; r < n; ++r) {
+        if (r % 5 == 0) continue;
+        const int last = std::min(n - 1, r + keep(rng) - kl);
+        for (int c = std::max({0, r - kl, last + 1}); c <= std::min(n - 1, r + ku); ++c)
+          if (c != r) m.band[cisim::kernels::banded_index(r, c, kl, ku)] = 0.0;
+      }
+      std::vector<double> band = m.band, b(n), x(n), y(n);
+      for (int i = 0; i < n; ++i) b[i] = u(rng);
+      x = b;
+      y = b;
+      const bool solved = cisim::kernels::solve_banded_in_place(m.band.data(), x.data(), n, kl, ku);
+      const bool reference = cisim::kernels::solve_banded_in_place_reference(band.data(), y.data(), n, kl, ku);
+      INFO("n " << n << ", kl " << kl << ", ku " << ku);
+      REQUIRE(solved == reference);
+      if (!solved) continue;
+      ++compared;
+      for (int i = 0; i < n; ++i) CHECK(std::memcmp(&x[i], &y[i], sizeof(double)) == 0);
+      CHECK(std::memcmp(m.band.data(), band.data(), band.size() * sizeof(double)) == 0);  // the factors too
+    }
+  CHECK(compared >= 10);
 }
