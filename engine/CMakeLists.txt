@@ -7,6 +7,7 @@ add_library(cisim_engine
   scene/scene_fields.cpp
   scene/scene_units.cpp
   scene/default_scene.cpp
+  scene/scene_presets.cpp
   scene/toml_guard.cpp
   beam/beam_model.cpp
   beam/beam_workspace.cpp

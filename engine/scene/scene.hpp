@@ -10,6 +10,7 @@
 
 #include <stdexcept>
 #include <limits>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -265,6 +266,25 @@ const std::string& default_scene_toml();
 /// array, 0.8 mm at the base to 0.5 mm at the tip, 250 MPa, into the built-in cochlea at
 /// theta = 0, mu = 0.25, 1 mm/s.
 const std::string& default_insertion_toml();
+
+/// A named resolution of an insertion (`preset = "fast"` in a scene file, `--preset` on the
+/// command line): the knobs that set a run's cost and its error (results/pareto.md, "Presets").
+struct ResolutionPreset {
+  std::string_view name;
+  int elements;               ///< implant.elements
+  double step_mm;             ///< insertion.step_mm
+  double residual_tolerance;  ///< solver.residual_tolerance
+  std::string_view summary;   ///< the values, as a sentence for messages and --help
+};
+/// Every preset, "fast" first.
+std::span<const ResolutionPreset> resolution_presets();
+/// The preset of that name, or null.
+const ResolutionPreset* find_resolution_preset(std::string_view name);
+/// "\"fast\", \"accurate\"": the names, for messages.
+std::string resolution_preset_names();
+/// Sets the scene's elements, push increment and Newton tolerance to the preset's (whatever the
+/// scene said): what `--preset` does to a parsed scene.
+void apply_resolution_preset(BeamScene& scene, const ResolutionPreset& preset);
 
 /// Total implant length in mm.
 double implant_length_mm(const ImplantSpec& implant);

@@ -277,6 +277,38 @@ BeamScene read_scene(const toml::table& root, const Source& src) {
   return scene;
 }
 
+/// Whether a table writes `stem` in any of its dimension's units ("step_mm", "step_um", ...).
+bool written_in_any_unit(const toml::table& table, std::string_view stem, Dimension dim) {
+  for (const Unit& unit : units_of(dim))
+    if (table.contains(spelled(stem, unit))) return true;
+  return false;
+}
+
+/// `preset = "fast"` (or "accurate"): the preset's elements, push increment and Newton tolerance
+/// wherever the file does not write them, so a key written beside the preset wins. Filled in
+/// before the tables are read, so every check of those keys sees the preset's values.
+void fill_preset_defaults(toml::table& root, const Source& src) {
+  const toml::node* node = root.get("preset");
+  if (node == nullptr) return;
+  const toml::source_position at = node->source().begin;
+  const auto* name = node->as_string();
+  if (name == nullptr) fail(src, at, "preset", fmt::format("expected a string: {}", resolution_preset_names()));
+  const ResolutionPreset* preset = find_resolution_preset(name->get());
+  if (preset == nullptr)
+    fail(src, at, "preset",
+         fmt::format("unknown preset \"{}\": expected {}", name->get(), resolution_preset_names()));
+  toml::table* insertion = root["insertion"].as_table();
+  if (insertion == nullptr)
+    fail(src, at, "preset", "a preset sets an insertion's resolution: add an [insertion] table");
+  if (toml::table* implant = root["implant"].as_table(); implant && !implant->contains("elements"))
+    implant->insert("elements", preset->elements);
+  if (!written_in_any_unit(*insertion, "step", Dimension::Length)) insertion->insert("step_mm", preset->step_mm);
+  if (!root.contains("solver")) root.insert("solver", toml::table{});
+  if (toml::table* solver = root["solver"].as_table(); solver && !solver->contains("residual_tolerance"))
+    solver->insert("residual_tolerance", preset->residual_tolerance);
+  root.erase("preset");
+}
+
 /// Parses TOML text and builds the scene; `src` says where it came from.
 BeamScene parse_text(const std::string& text, const Source& src) {
   // Passed as string_views: toml::parse is ambiguous for other string types.
@@ -289,6 +321,7 @@ BeamScene parse_text(const std::string& text, const Source& src) {
   } catch (const toml::parse_error& e) {
     fail(src, e.source().begin, "", fmt::format("TOML syntax error: {}", e.description()));
   }
+  fill_preset_defaults(root, src);
   return read_scene(root, src);
 }
 

@@ -48,7 +48,8 @@ auto parsed_or_logged(Parse&& parse) -> std::optional<decltype(parse())> {
 }
 
 /// `cisim run`: solves a scene (none: the built-in insertion) into `out_given` (or its name with .h5).
-int run_scene(const std::string& scene_path, const std::string& out_given, bool frames, const std::string& png);
+int run_scene(const std::string& scene_path, const std::string& out_given, bool frames, const std::string& png,
+              const std::string& preset);
 
 /// `cisim geometry`: builds the scene's cochlea and writes its walls and membrane as one mesh file.
 int run_geometry(const std::string& scene_path, const std::string& out_given);

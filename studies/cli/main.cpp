@@ -56,6 +56,15 @@ int dispatch(int argc, char** argv) {
   run->add_option("--png", png, "an insertion also draws its final configuration to this PNG: walls, membrane, the "
                                 "array, its contacts coloured by force (implies --frames; python3-matplotlib)");
 
+  std::string preset;
+  std::vector<std::string> preset_names;
+  std::string preset_help = "an insertion at a named resolution, whatever the scene says:";
+  for (const cisim::ResolutionPreset& p : cisim::resolution_presets()) {
+    preset_names.emplace_back(p.name);
+    preset_help += fmt::format(" {} ({})", p.name, p.summary);
+  }
+  run->add_option("--preset", preset, preset_help + " (README, \"Presets\")")->check(CLI::IsMember(preset_names));
+
   std::string geometry_scene, geometry_out;
   auto* geometry = app.add_subcommand("geometry", "Build the scene's cochlea and export its walls and membrane (no scene: the built-in cochlea)");
   geometry->add_option("scene", geometry_scene, "scene file (TOML)");
@@ -166,7 +175,7 @@ int dispatch(int argc, char** argv) {
     }
     return run_design(design_study, design_saltelli, design_dimensions, design_run_scene);
   }
-  return run_scene(scene_path, out_path, frames, png);
+  return run_scene(scene_path, out_path, frames, png, preset);
 }
 
 int main(int argc, char** argv) {

@@ -240,9 +240,20 @@ int run_insertion(const cisim::BeamScene& scene, const std::string& out, bool fr
 }  // namespace
 
 /// `cisim run`: the static solve, against the walls when the scene has [contact].
-int run_scene(const std::string& scene_path, const std::string& out_given, bool frames, const std::string& png) {
-  const std::optional<cisim::BeamScene> scene = load_scene(scene_path);
+int run_scene(const std::string& scene_path, const std::string& out_given, bool frames, const std::string& png,
+              const std::string& preset) {
+  std::optional<cisim::BeamScene> scene = load_scene(scene_path);
   if (!scene) return kExitBadInput;
+  if (!preset.empty()) {
+    // CLI11 checked the name; a static scene has no push increment to set.
+    if (!scene->has_insertion) {
+      spdlog::error("--preset sets an insertion's resolution, and {} has no [insertion] table", scene->source_name);
+      return kExitBadInput;
+    }
+    const cisim::ResolutionPreset& named = *cisim::find_resolution_preset(preset);
+    cisim::apply_resolution_preset(*scene, named);
+    spdlog::info("preset {}: {}", named.name, named.summary);
+  }
   if (!png.empty() && !scene->has_insertion) {
     spdlog::error("--png draws an insertion, and {} has no [insertion] table", scene->source_name);
     return kExitBadInput;

@@ -314,12 +314,20 @@ void read_base_scene(const toml::table& root, StudySpec& study, const Source& sr
     fail(src, root.get("scene"), "scene",
          fmt::format("the base scene {} has no [insertion] table: a study repeats insertions", study.scene_source));
   }
+  if (const auto preset_name = text(root, "preset", "preset", src)) {
+    // The study's resolution, over its base scene's: the scene's own keys are replaced.
+    const ResolutionPreset* preset = find_resolution_preset(*preset_name);
+    if (preset == nullptr)
+      fail(src, root.get("preset"), "preset",
+           fmt::format("unknown preset \"{}\": expected {}", *preset_name, resolution_preset_names()));
+    apply_resolution_preset(scene, *preset);
+  }
   study.base_scene_toml = to_toml(scene);
 }
 
 /// Reads the whole study from its parsed TOML.
 StudySpec read_study(const toml::table& root, const Source& src) {
-  check_keys(root, {"title", "scene", "seed", "design", "samples", "output", "repetitions", "parameter"}, "", src);
+  check_keys(root, {"title", "scene", "preset", "seed", "design", "samples", "output", "repetitions", "parameter"}, "", src);
   StudySpec study;
   study.source_name = src.name;
   study.title = text(root, "title", "title", src).value_or("");

@@ -642,3 +642,30 @@ TEST_CASE("cisim run --png draws an insertion's final configuration, a scene wit
   CHECK_FALSE(std::filesystem::exists(dir.file("s.h5")));
   CHECK_FALSE(std::filesystem::exists(dir.file("s.png")));
 }
+
+TEST_CASE("cisim run --preset runs an insertion at the preset's resolution, a static scene is refused", "[cli]") {
+  TempDir dir;
+  const cisim::ResolutionPreset* fast = cisim::find_resolution_preset("fast");
+  REQUIRE(fast != nullptr);
+  // 30 elements written, 1 mm of push: the preset's elements replace the scene's.
+  write_example_scene(dir, "short.toml", {{"elements", "30"}, {"target_depth_mm", "1.0"}});
+  std::string log;
+  REQUIRE(run_command("run short.toml --preset fast -o short.h5", dir, &log) == 0);
+  INFO(log);
+  CHECK(log.find("preset fast") != std::string::npos);
+  cisim::h5::Reader h5(dir.file("short.h5"));
+  const cisim::BeamScene ran = cisim::parse_scene_text(h5.read_string_attribute("/", "scene"), "short.h5");
+  CHECK(ran.implant.elements == fast->elements);
+  CHECK(ran.insertion.step_mm == fast->step_mm);
+  CHECK(ran.solver.residual_tolerance == fast->residual_tolerance);
+  // A static scene has no increment to set: refused, nothing written.
+  std::string scene;
+  REQUIRE(run_command("example-scene --static", dir, &scene) == 0);
+  std::ofstream(dir.file("static.toml")) << scene;
+  CHECK(run_command("run static.toml --preset accurate -o static.h5", dir, &log) == 2);
+  CHECK(log.find("--preset") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir.file("static.h5")));
+  // An unknown name is refused by the command line itself.
+  CHECK(run_command("run short.toml --preset quick -o quick.h5", dir, &log) != 0);
+  CHECK_FALSE(std::filesystem::exists(dir.file("quick.h5")));
+}

@@ -63,6 +63,9 @@ void check_error(const SceneError& e, const std::string& key, int line) {
   CHECK(std::string(e.what()).find(key) != std::string::npos);
 }
 
+/// `preset = "name"`.
+std::string fmt_preset(std::string_view name) { return "preset = \"" + std::string(name) + "\""; }
+
 /// Whether two doubles have the same bits (so -0.0 differs from 0.0).
 bool same_bits(double a, double b) {
   return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
@@ -313,6 +316,53 @@ TEST_CASE("An insertion without a residual tolerance takes 1e-6, the static scen
       std::regex_replace(default_insertion_toml(), std::regex("\nresidual_tolerance = [^\n]*"), "\nresidual_tolerance = 1e-7");
   CHECK(parse_scene_text(asked, "asked.toml").solver.residual_tolerance == 1e-7);
   CHECK(parse_scene_text(minimal_scene, "static.toml").solver.residual_tolerance == 1e-8);
+}
+
+/// The built-in insertion without its elements, push increment and Newton tolerance, a preset
+/// line on top.
+std::string insertion_with_preset(const std::string& preset_line) {
+  std::string text = default_insertion_toml();
+  for (const char* key : {"elements", "step_mm", "residual_tolerance"})
+    text = std::regex_replace(text, std::regex(std::string("\n") + key + " = [^\n]*"), "");
+  return preset_line + "\n" + text;
+}
+
+TEST_CASE("A scene's preset sets the resolution keys it leaves out, and a key written beside it wins", "[scene]") {
+  for (const ResolutionPreset& preset : resolution_presets()) {
+    INFO(preset.name);
+    const BeamScene s = parse_scene_text(insertion_with_preset(fmt_preset(preset.name)), "preset.toml");
+    CHECK(s.implant.elements == preset.elements);
+    CHECK(s.insertion.step_mm == preset.step_mm);
+    CHECK(s.solver.residual_tolerance == preset.residual_tolerance);
+  }
+  // The two presets differ in the elements: the knob that sets the peaks' error (results/pareto.md).
+  REQUIRE(find_resolution_preset("fast") != nullptr);
+  REQUIRE(find_resolution_preset("accurate") != nullptr);
+  CHECK(find_resolution_preset("accurate")->elements > find_resolution_preset("fast")->elements);
+  // Written keys win, in any unit.
+  std::string written = insertion_with_preset("preset = \"accurate\"");
+  written = replaced(written, "[implant]", "[implant]\nelements = 30");
+  written = replaced(written, "[insertion]", "[insertion]\nstep_um = 500");
+  written = replaced(written, "[solver]", "[solver]\nresidual_tolerance = 1e-5");
+  const BeamScene s = parse_scene_text(written, "written.toml");
+  CHECK(s.implant.elements == 30);
+  CHECK(s.insertion.step_mm == 0.5);
+  CHECK(s.solver.residual_tolerance == 1e-5);
+  // Without a [solver] table the preset's tolerance is still set.
+  const std::string no_solver = std::regex_replace(insertion_with_preset("preset = \"accurate\""),
+                                                   std::regex("\n\\[solver\\][^\\[]*"), "\n");
+  REQUIRE(no_solver.find("[solver]") == std::string::npos);
+  CHECK(parse_scene_text(no_solver, "no_solver.toml").solver.residual_tolerance ==
+        find_resolution_preset("accurate")->residual_tolerance);
+}
+
+TEST_CASE("An unknown preset, a preset that is not a string and a preset without [insertion] are refused", "[scene]") {
+  const SceneError unknown = error_of(insertion_with_preset("preset = \"quick\""));
+  check_error(unknown, "preset", 1);
+  CHECK(std::string(unknown.what()).find("\"fast\", \"accurate\"") != std::string::npos);
+  check_error(error_of(insertion_with_preset("preset = 2")), "preset", 1);
+  check_error(error_of("preset = \"fast\"\n" + minimal_scene), "preset", 1);
+  CHECK(std::string(error_of("preset = \"fast\"\n" + minimal_scene).what()).find("[insertion]") != std::string::npos);
 }
 
 TEST_CASE("alternative units convert to the engine's", "[scene]") {

@@ -125,3 +125,24 @@ TEST_CASE("a range of 10^6 steps is checked at its ends and between, not value b
   CHECK_THAT(e, Catch::Contains("s.toml:1:1: parameter[0]"));
   CHECK_THAT(e, Catch::Contains("insertion.angle_deg = 8878"));
 }
+
+TEST_CASE("A study's preset sets its base scene's resolution, over the scene's own keys", "[studies][toml]") {
+  const ResolutionPreset* accurate = find_resolution_preset("accurate");
+  REQUIRE(accurate != nullptr);
+  // The built-in insertion writes 50 elements: the study's preset replaces them in every run.
+  const StudySpec s = parse_study_text("preset = \"accurate\"\n[[parameter]]\npath = \"contact.friction\"\nvalues = [0.1, 0.3]\n",
+                                       "s.toml");
+  const ScenePatcher patcher(s.base_scene_toml, "base");
+  const std::vector<double> values{0.3};
+  const BeamScene scene = patcher.scene(std::span(s.parameters), values, 0.0, 0.0, "run");
+  CHECK(scene.contact.friction == 0.3);
+  CHECK(scene.implant.elements == accurate->elements);
+  CHECK(scene.insertion.step_mm == accurate->step_mm);
+  CHECK(scene.solver.residual_tolerance == accurate->residual_tolerance);
+  CHECK(parse_scene_text(default_insertion_toml(), "built-in").implant.elements != accurate->elements);
+  // A name it does not know is refused at its line.
+  const std::string bad = refusal("title = \"t\"\npreset = \"precise\"\n");
+  CHECK(bad.find("s.toml:2") != std::string::npos);
+  CHECK(bad.find("preset") != std::string::npos);
+  CHECK(bad.find("\"fast\", \"accurate\"") != std::string::npos);
+}
