@@ -268,12 +268,15 @@ const std::string& default_scene_toml();
 const std::string& default_insertion_toml();
 
 /// A named resolution of an insertion (`preset = "fast"` in a scene file, `--preset` on the
-/// command line): the knobs that set a run's cost and its error (results/pareto.md, "Presets").
+/// command line): the knobs that set a run's cost and its error, the built-in wall's mesh among
+/// them (results/pareto.md, "The wall's mesh and the presets").
 struct ResolutionPreset {
   std::string_view name;
   int elements;               ///< implant.elements
   double step_mm;             ///< insertion.step_mm
   double residual_tolerance;  ///< solver.residual_tolerance
+  int segments_around;        ///< cochlea.segments_around, for the built-in (parametric) cochlea
+  int segments_per_turn;      ///< cochlea.segments_per_turn, likewise
   std::string_view summary;   ///< the values, as a sentence for messages and --help
 };
 /// Every preset, "fast" first.
@@ -282,8 +285,8 @@ std::span<const ResolutionPreset> resolution_presets();
 const ResolutionPreset* find_resolution_preset(std::string_view name);
 /// "\"fast\", \"accurate\"": the names, for messages.
 std::string resolution_preset_names();
-/// Sets the scene's elements, push increment and Newton tolerance to the preset's (whatever the
-/// scene said): what `--preset` does to a parsed scene.
+/// Sets the scene's elements, push increment, Newton tolerance and, for the built-in cochlea, its
+/// wall mesh to the preset's (whatever the scene said): what `--preset` does to a parsed scene.
 void apply_resolution_preset(BeamScene& scene, const ResolutionPreset& preset);
 
 /// Total implant length in mm.

@@ -10,11 +10,17 @@ namespace cisim {
 
 namespace {
 
-// Chosen on the built-in insertion's Pareto front and path-noise study (results/pareto.md,
-// "Presets"); the README's [solver] section says what each costs and what error it carries.
+// Chosen against the finest run of the built-in insertion measured (400 elements, 0.25 mm, a wall
+// of 64 segments around and 384 rings a turn: 88.30 mN peak push), results/pareto.md, "The wall's
+// mesh and the presets"; the README's "Presets" says what each costs and what error it carries.
+// fast: the cheapest point measured with every error under 1.5 % (1.2 s: peak push 1.2 %, peak
+// wall 0.9 %, curve 1.5 %). accurate: the cheapest within 1 % on the peaks and 2 % on the curve,
+// issue 17's rule (83 s: 0.51 %, 0.48 %, 1.74 %).
 constexpr std::array<ResolutionPreset, 2> kPresets{{
-    {"fast", 50, 0.25, 1e-6, "50 elements, 0.25 mm increments, Newton tolerance 1e-6"},
-    {"accurate", 200, 0.25, 1e-6, "200 elements, 0.25 mm increments, Newton tolerance 1e-6"},
+    {"fast", 50, 0.25, 1e-6, 64, 96,
+     "50 elements, 0.25 mm increments, Newton tolerance 1e-6, built-in wall of 64 segments around x 96 rings a turn"},
+    {"accurate", 400, 0.25, 1e-6, 64, 288,
+     "400 elements, 0.25 mm increments, Newton tolerance 1e-6, built-in wall of 64 segments around x 288 rings a turn"},
 }};
 
 }  // namespace
@@ -42,6 +48,11 @@ void apply_resolution_preset(BeamScene& scene, const ResolutionPreset& preset) {
   scene.implant.elements = preset.elements;
   scene.insertion.step_mm = preset.step_mm;
   scene.solver.residual_tolerance = preset.residual_tolerance;
+  // A patient's mesh is what it is; only the built-in wall is generated at a resolution.
+  if (scene.cochlea.source == "parametric") {
+    scene.cochlea.segments_around = preset.segments_around;
+    scene.cochlea.segments_per_turn = preset.segments_per_turn;
+  }
 }
 
 }  // namespace cisim

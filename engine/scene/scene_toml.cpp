@@ -284,8 +284,8 @@ bool written_in_any_unit(const toml::table& table, std::string_view stem, Dimens
   return false;
 }
 
-/// `preset = "fast"` (or "accurate"): the preset's elements, push increment and Newton tolerance
-/// wherever the file does not write them, so a key written beside the preset wins. Filled in
+/// `preset = "fast"` (or "accurate"): the preset's elements, push increment, Newton tolerance and
+/// built-in wall mesh wherever the file does not write them, so a key written beside the preset wins. Filled in
 /// before the tables are read, so every check of those keys sees the preset's values.
 void fill_preset_defaults(toml::table& root, const Source& src) {
   const toml::node* node = root.get("preset");
@@ -303,6 +303,14 @@ void fill_preset_defaults(toml::table& root, const Source& src) {
   if (toml::table* implant = root["implant"].as_table(); implant && !implant->contains("elements"))
     implant->insert("elements", preset->elements);
   if (!written_in_any_unit(*insertion, "step", Dimension::Length)) insertion->insert("step_mm", preset->step_mm);
+  // The built-in wall's mesh; a mesh cochlea's keys are its files'.
+  if (toml::table* cochlea = root["cochlea"].as_table()) {
+    const auto* source = cochlea->get_as<std::string>("source");
+    if (source == nullptr || source->get() == "parametric") {
+      if (!cochlea->contains("segments_around")) cochlea->insert("segments_around", preset->segments_around);
+      if (!cochlea->contains("segments_per_turn")) cochlea->insert("segments_per_turn", preset->segments_per_turn);
+    }
+  }
   if (!root.contains("solver")) root.insert("solver", toml::table{});
   if (toml::table* solver = root["solver"].as_table(); solver && !solver->contains("residual_tolerance"))
     solver->insert("residual_tolerance", preset->residual_tolerance);

@@ -658,6 +658,8 @@ TEST_CASE("cisim run --preset runs an insertion at the preset's resolution, a st
   CHECK(ran.implant.elements == fast->elements);
   CHECK(ran.insertion.step_mm == fast->step_mm);
   CHECK(ran.solver.residual_tolerance == fast->residual_tolerance);
+  CHECK(ran.cochlea.segments_around == fast->segments_around);
+  CHECK(ran.cochlea.segments_per_turn == fast->segments_per_turn);
   // A static scene has no increment to set: refused, nothing written.
   std::string scene;
   REQUIRE(run_command("example-scene --static", dir, &scene) == 0);

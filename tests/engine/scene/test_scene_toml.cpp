@@ -334,7 +334,17 @@ TEST_CASE("A scene's preset sets the resolution keys it leaves out, and a key wr
     CHECK(s.implant.elements == preset.elements);
     CHECK(s.insertion.step_mm == preset.step_mm);
     CHECK(s.solver.residual_tolerance == preset.residual_tolerance);
+    CHECK(s.cochlea.segments_around == preset.segments_around);
+    CHECK(s.cochlea.segments_per_turn == preset.segments_per_turn);
   }
+  // A patient's mesh keeps its own: the preset sets no wall keys (they would be refused there).
+  const std::string mesh_keys = "\nsource = \"mesh\"\nwall_mesh = \"/data/wall.stl\"\nentry_point_mm = [1, 2, 3]\nentry_tangent = [0, 1, 0]\nmembrane_mesh = \"/data/membrane.stl\"";
+  const std::string on_mesh = std::regex_replace(insertion_with_preset("preset = \"accurate\""),
+                                                 std::regex("\nsource = \"parametric\"[^\n]*"), mesh_keys);
+  REQUIRE(on_mesh.find("\"mesh\"") != std::string::npos);
+  const BeamScene mesh = parse_scene_text(on_mesh, "on_mesh.toml");
+  CHECK(mesh.cochlea.source == "mesh");
+  CHECK(mesh.implant.elements == find_resolution_preset("accurate")->elements);
   // The two presets differ in the elements: the knob that sets the peaks' error (results/pareto.md).
   REQUIRE(find_resolution_preset("fast") != nullptr);
   REQUIRE(find_resolution_preset("accurate") != nullptr);

@@ -139,6 +139,8 @@ TEST_CASE("A study's preset sets its base scene's resolution, over the scene's o
   CHECK(scene.implant.elements == accurate->elements);
   CHECK(scene.insertion.step_mm == accurate->step_mm);
   CHECK(scene.solver.residual_tolerance == accurate->residual_tolerance);
+  CHECK(scene.cochlea.segments_around == accurate->segments_around);
+  CHECK(scene.cochlea.segments_per_turn == accurate->segments_per_turn);
   CHECK(parse_scene_text(default_insertion_toml(), "built-in").implant.elements != accurate->elements);
   // A name it does not know is refused at its line.
   const std::string bad = refusal("title = \"t\"\npreset = \"precise\"\n");
