@@ -275,8 +275,11 @@ TEST_CASE("surface index: the generated cochlea's normals point into the lumen",
   int wrong_inside = 0, wrong_outside = 0, n = 0;
   for (std::size_t r = 0; r + 1 < model.rings.size(); ++r) {  // the last centre is the apex cap's vertex
     const auto& ring = model.rings[r];
-    const SurfaceHit in = wall.closest_point(ring.centre_mm, kInf);
-    const bool bad_in = !(in.signed_distance_mm > 0.0) || !(in.contact_normal.dot(ring.centre_mm - in.point_mm) > 0.0);
+    // The window's centre lies in the plane of the bone round it, as near the bone (facing out)
+    // as the tube (facing in) at the rim: its inside point is 0.05 mm into the duct.
+    const Vec in_q = r == 0 ? Vec(ring.centre_mm + 0.05 * ring.tangent) : Vec(ring.centre_mm);
+    const SurfaceHit in = wall.closest_point(in_q, kInf);
+    const bool bad_in = !(in.signed_distance_mm > 0.0) || !(in.contact_normal.dot(in_q - in.point_mm) > 0.0);
     wrong_inside += bad_in;
     // (The window's ring lies in the plane of the bone round it: its outside point is on that bone.)
     const Vec out_q = ring.centre_mm + ring.lateral * (0.5 * ring.lumen_width_mm + 0.2);

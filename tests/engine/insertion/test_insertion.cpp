@@ -5,6 +5,7 @@
 #include "engine/geometry/cochlea.hpp"
 #include "engine/geometry/surface_index.hpp"
 #include "engine/insertion/insertion.hpp"
+#include "engine/insertion/scene_geometry.hpp"
 #include "engine/scene/scene.hpp"
 #include "tests/support/insertion_checks.hpp"
 #include "tests/support/shared_data.hpp"
@@ -49,9 +50,11 @@ std::string built_in_with(double mu, double angle_deg, double azimuth_deg, doubl
 
 /// Parses and runs an insertion scene.
 InsertionResult insert(const BeamScene& scene) {
-  const CochleaModel cochlea = build_cochlea(scene.cochlea);
-  const SurfaceIndex wall(cochlea.wall);
-  return run_insertion(scene, cochlea, wall);
+  // As `cisim run` does: the walls and, where the scene has one, the membrane, which closes the
+  // wall's open strip under the basilar membrane. Without it an array that turns toward the
+  // membrane finds a gap no user's run has.
+  const SceneGeometry geometry = build_scene_geometry(scene);
+  return run_insertion(scene, geometry.cochlea, geometry.wall, false, geometry.membrane.get());
 }
 
 InsertionResult insert(const std::string& text) { return insert(parse_scene_text(text, "test.toml")); }
@@ -193,13 +196,20 @@ TEST_CASE("Refining the push increment and the elements converges the peak inser
   const double change = std::abs(coarse.peak_insertion_force_N - fine.peak_insertion_force_N) / fine.peak_insertion_force_N;
   INFO("peak " << 1e3 * coarse.peak_insertion_force_N << " mN -> " << 1e3 * fine.peak_insertion_force_N << " mN");
   CHECK(change < 0.03);
-  // One more halving and doubling (200 elements, 0.0625 mm): the change shrinks, to under 0.5 %.
+  // Two more halvings and doublings: each change is smaller than the one before, the last under
+  // 1 %. On the 64-segment wall: 1.76 %, 1.12 %, 0.81 % (25.39, 25.84, 26.13, 25.92 mN). The peak
+  // oscillates as collision points pass the wall's facets, so only the changes shrink: on the old
+  // 24-segment wall the 200-element step was 0.02 % and the 400-element one 0.50 % again.
   const InsertionResult finer = insert(built_in_with(0.0, 0.0, 0.0, 8.0, 200, 0.0625));
+  const InsertionResult finest = insert(built_in_with(0.0, 0.0, 0.0, 8.0, 400, 0.03125));
   REQUIRE(finer.status == InsertionStatus::complete);
+  REQUIRE(finest.status == InsertionStatus::complete);
   const double next = std::abs(fine.peak_insertion_force_N - finer.peak_insertion_force_N) / finer.peak_insertion_force_N;
-  INFO("-> " << 1e3 * finer.peak_insertion_force_N << " mN");
-  CHECK(next < 0.005);
+  const double last = std::abs(finer.peak_insertion_force_N - finest.peak_insertion_force_N) / finest.peak_insertion_force_N;
+  INFO("-> " << 1e3 * finer.peak_insertion_force_N << " mN -> " << 1e3 * finest.peak_insertion_force_N << " mN");
   CHECK(next < change);
+  CHECK(last < next);
+  CHECK(last < 0.01);
 }
 
 TEST_CASE("The insertion into the real segmented cochlea ends with an outcome, not a failure", "[insertion]") {

@@ -441,8 +441,14 @@ TEST_CASE("a study's failed runs are drawn one picture a run, each repeated to t
 /// 5.8 % (run 10, 20 deg mu 0.45, stick-slip into the force limit: 215.1 to 202.6 mN), the
 /// blocked runs' depths by at most 0.26 mm (run 11: 15.247 to 14.992 mm), all within the spread
 /// of the stick-slip paths (results/pareto.md); the 6 runs at 80 deg kept every bit. Run time
-/// 255.8 -> 161.8 s. Update it only on purpose, saying why.
-constexpr std::uint64_t kBuiltinSliceHash = 0x6bc52fc9c671b72cull;
+/// 255.8 -> 161.8 s. Then (0x6bc52fc9c671b72c before) the built-in wall's 64 segments around its
+/// cross-section instead of 24 (scene.hpp, CochleaSpec; results/pareto.md, "The wall's mesh and
+/// the presets"): every status stayed; the completed runs' peak push moved by at most 3.5 % (run 8,
+/// 20 deg mu 0.2: 62.22 to 60.02 mN), the peak wall force by at most 4.8 % (run 8: 251.9 to 239.8
+/// mN), the blocked runs' depths by at most 0.30 mm (run 9: 19.46 to 19.16 mm); the 6 runs at 80
+/// deg kept every bit. The runs' time 147.8 -> 48.4 s (the three stick-slip runs at 20 deg: 39.3,
+/// 53.0, 35.3 s -> 5.6, 19.5, 12.6 s). Update it only on purpose, saying why.
+constexpr std::uint64_t kBuiltinSliceHash = 0x3b9d372965ce2fc1ull;
 
 TEST_CASE("every run of the built-in study ends by a physical rule, none failed", "[studies][sweep][builtin]") {
   // Issue 15: "Every run of the built-in study either completes or ends by a physical rule", and
