@@ -34,10 +34,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 SCHEMA = "cisim-study/1"
-KNOBS = ("implant.elements", "insertion.step_mm", "solver.residual_tolerance", "contact.tolerance",
-         "contact.margin_mm")
-# The finest value of each knob: the most elements, the smallest everything else.
-FINEST = {"implant.elements": max}
+KNOBS = ("implant.elements", "cochlea.segments_around", "cochlea.segments_per_turn", "insertion.step_mm",
+         "solver.residual_tolerance", "contact.tolerance", "contact.margin_mm")
+# The finest value of each knob: the most elements and wall segments, the smallest everything else.
+FINEST = {"implant.elements": max, "cochlea.segments_around": max, "cochlea.segments_per_turn": max}
 
 
 def read_runs(path):
@@ -120,7 +120,8 @@ def pareto_front(points):
 
 
 def label(run, varied):
-    short = {"implant.elements": "el", "insertion.step_mm": "step_mm", "solver.residual_tolerance": "tol",
+    short = {"implant.elements": "el", "cochlea.segments_around": "around", "cochlea.segments_per_turn": "rings",
+             "insertion.step_mm": "step_mm", "solver.residual_tolerance": "tol",
              "contact.tolerance": "ctol", "contact.margin_mm": "margin_mm"}
     return ", ".join(f"{short.get(k, k)} {run['params'][k]:g}" for k in varied)
 

@@ -17,12 +17,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <random>
 #include <set>
 #include <string>
@@ -385,6 +387,66 @@ TEST_CASE("the plot script draws a study's four figures", "[studies][sweep][plot
     INFO(png);
     CHECK(std::filesystem::file_size(dir.file(std::string("plots/") + png)) > 10000u);
   }
+}
+
+TEST_CASE("path_noise.py gives each resolution's runs, mean and spread, as the study's file holds them", "[studies][sweep][plots]") {
+  if (!cisim::test::have_python_modules("h5py, numpy")) return;
+  TempDir dir;
+  // Two resolutions, three runs each at tilts of |N(0, 0.5 deg)|, pushed 8 mm (into the wall).
+  std::ofstream(dir.file("noise.toml")) << "seed = 5\n[repetitions]\ncount = 3\ntool_tilt_sd_deg = 0.5\n"
+                                           "[[parameter]]\npath = \"implant.elements\"\nvalues = [20, 30]\n"
+                                           "[[parameter]]\npath = \"insertion.target_depth_mm\"\nvalues = [8.0]\n";
+  REQUIRE(cisim_in(dir, "sweep noise.toml -o n.h5 -q") == 0);
+  const std::string cmd = "/usr/bin/python3 '" CISIM_SOURCE_DIR "/studies/plots/path_noise.py' '" + dir.file("n.h5") +
+                          "' --csv '" + dir.file("n.csv") + "' > '" + dir.file("noise.log") + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream log_in(dir.file("noise.log"));
+  const std::string log((std::istreambuf_iterator<char>(log_in)), std::istreambuf_iterator<char>());
+  INFO(log);
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+  CHECK_THAT(log, Catch::Contains("| implant.elements | runs |"));
+  // The file's own numbers, grouped by elements.
+  cisim::h5::Reader r(dir.file("n.h5"));
+  const auto elements = r.read("/runs/params/implant.elements");
+  const auto peak = r.read("/runs/summary/peak_insertion_force_mN");
+  REQUIRE(elements.size() == 6u);
+  std::map<int, std::vector<double>> by_elements;
+  for (std::size_t i = 0; i < elements.size(); ++i) by_elements[static_cast<int>(elements[i])].push_back(peak[i]);
+  // The CSV: a header, then one row per resolution with its runs, mean and sample sd.
+  std::ifstream csv(dir.file("n.csv"));
+  std::string header, row;
+  REQUIRE(std::getline(csv, header));
+  std::vector<std::string> names;
+  for (std::size_t at = 0, next; at <= header.size(); at = next + 1) {
+    next = std::min(header.find(',', at), header.size());
+    names.push_back(header.substr(at, next - at));
+  }
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    REQUIRE(it != names.end());
+    return static_cast<std::size_t>(it - names.begin());
+  };
+  int rows = 0;
+  while (std::getline(csv, row)) {
+    std::vector<std::string> cells;
+    for (std::size_t at = 0, next; at <= row.size(); at = next + 1) {
+      next = std::min(row.find(',', at), row.size());
+      cells.push_back(row.substr(at, next - at));
+    }
+    const int n_elements = static_cast<int>(std::stod(cells[column("implant.elements")]));
+    const std::vector<double>& v = by_elements.at(n_elements);
+    double mean = 0.0, ss = 0.0;
+    for (double x : v) mean += x / static_cast<double>(v.size());
+    for (double x : v) ss += (x - mean) * (x - mean);
+    INFO(n_elements << " elements: " << row);
+    CHECK(std::stoi(cells[column("runs")]) == 3);
+    CHECK(std::stod(cells[column("peak_insertion_mN_mean")]) == Approx(mean).epsilon(1e-12));
+    CHECK(std::stod(cells[column("peak_insertion_mN_sd")]) == Approx(std::sqrt(ss / 2.0)).epsilon(1e-9).margin(1e-12));
+    CHECK(mean > 0.0);  // 8 mm reach the wall
+    ++rows;
+  }
+  CHECK(rows == 2);
 }
 
 TEST_CASE("a study's failed runs are drawn one picture a run, each repeated to the same outcome", "[studies][sweep][plots]") {
