@@ -10,17 +10,18 @@ namespace cisim {
 
 namespace {
 
-// Chosen against the finest run of the built-in insertion measured (400 elements, 0.25 mm, a wall
-// of 64 segments around and 384 rings a turn: 88.30 mN peak push), results/pareto.md, "The wall's
-// mesh and the presets"; the README's "Presets" says what each costs and what error it carries.
-// fast: the cheapest point measured with every error under 1.5 % (1.2 s: peak push 1.2 %, peak
-// wall 0.9 %, curve 1.5 %). accurate: the cheapest within 1 % on the peaks and 2 % on the curve,
-// issue 17's rule (83 s: 0.51 %, 0.48 %, 1.74 %).
+// Chosen against the finest resolution measured of the built-in insertion (400 elements, 0.25 mm,
+// a wall of 64 segments around and 384 rings a turn; two runs, 88.30 and 89.25 mN of peak push),
+// each resolution's runs averaged (results/pareto.md, "The wall's mesh and the presets"); the
+// README's "Presets" says what each costs and what error it carries.
+// fast, the defaults: 1.0-1.4 s, peak push 1.75 % and peak wall 1.52 % low, curve 2.3 %.
+// accurate: the cheapest within 1 % on the peaks and 2 % on the curve, issue 17's rule: 4.2-7.6 s,
+// +0.67 %, +0.05 %, 1.3 %.
 constexpr std::array<ResolutionPreset, 2> kPresets{{
     {"fast", 50, 0.25, 1e-6, 64, 96,
      "50 elements, 0.25 mm increments, Newton tolerance 1e-6, built-in wall of 64 segments around x 96 rings a turn"},
-    {"accurate", 400, 0.25, 1e-6, 64, 288,
-     "400 elements, 0.25 mm increments, Newton tolerance 1e-6, built-in wall of 64 segments around x 288 rings a turn"},
+    {"accurate", 100, 0.25, 1e-6, 64, 192,
+     "100 elements, 0.25 mm increments, Newton tolerance 1e-6, built-in wall of 64 segments around x 192 rings a turn"},
 }};
 
 }  // namespace
