@@ -135,7 +135,7 @@ struct CochleaSpec {
   double round_window_bone_mm = 3.0;
   double scale = 1.0;                      ///< uniform scale of the whole model
   int segments_per_turn = 96;              ///< rings per turn of the spiral
-  /// Wall segments around a cross-section. 24 left the built-in insertion's peaks 6-10 % low and
+  /// Wall segments around a cross-section. 24 left the built-in insertion's peaks 9-10 % low and
   /// 2 % apart between runs tilted by 0.01 deg; from 32 on they agree within 1.5 % and 0.2 %
   /// (results/pareto.md, "The wall's mesh and the presets").
   int segments_around = 64;
