@@ -1,6 +1,7 @@
 /// @file scene_presets.cpp
-/// @brief The named resolutions (`preset = "fast"` or `"accurate"`): elements, push increment and
-/// Newton tolerance picked from the run time against error study (results/pareto.md).
+/// @brief The named resolutions (`preset = "fast"` or `"accurate"`): elements, push increment, Newton
+/// tolerance and the built-in wall's mesh, picked from the run time against error study
+/// (results/pareto.md).
 
 #include "engine/scene/scene.hpp"
 
