@@ -9,6 +9,10 @@ smallest increment, then the tightest tolerance that such a run met. Each run's 
   peak_wall        the same for the peak wall force (the sum of the wall's normal forces)
   curve            RMS over depth of F(d) - F_ref(d), divided by the RMS of F_ref: the insertion
                    force against tool depth, linearly interpolated on the reference's depths
+  peak_membrane    the same for the peak membrane force (the sum of its normal forces), where the
+                   reference's is above 0: reported, not in the worst (the built-in insertion
+                   touches the membrane in a few increments, with hundredths of a mN; SOFA's
+                   scene has none)
   angular_deg      |theta - theta_ref|, the final angular depth (deg)
   worst            the largest of the three relative errors: the one the front is drawn for
 
@@ -35,9 +39,11 @@ import numpy as np  # noqa: E402
 
 SCHEMA = "cisim-study/1"
 KNOBS = ("implant.elements", "cochlea.segments_around", "cochlea.segments_per_turn", "insertion.step_mm",
-         "solver.residual_tolerance", "contact.tolerance", "contact.margin_mm")
-# The finest value of each knob: the most elements and wall segments, the smallest everything else.
-FINEST = {"implant.elements": max, "cochlea.segments_around": max, "cochlea.segments_per_turn": max}
+         "solver.residual_tolerance", "contact.tolerance", "contact.margin_mm", "solver.time_step_s")
+# The finest value of each knob: the most elements and wall segments, the widest search margin, the
+# smallest everything else.
+FINEST = {"implant.elements": max, "cochlea.segments_around": max, "cochlea.segments_per_turn": max,
+          "contact.margin_mm": max}  # a wider search misses no contact a step closes
 
 
 def read_runs(path):
@@ -65,6 +71,7 @@ def read_runs(path):
                 "time_s": float(s["wall_time_s"][i]),
                 "peak_insertion_mN": float(s["peak_insertion_force_mN"][i]),
                 "peak_wall_mN": float(s["peak_wall_force_mN"][i]),
+                "peak_membrane_mN": float(s["peak_membrane_force_mN"][i]),
                 "angular_deg": float(s["angular_depth_deg"][i]),
                 "depth_mm": float(s["depth_mm"][i]),
                 "increments": int(s["increments"][i]),
@@ -96,6 +103,8 @@ def errors(run, ref):
         "peak_insertion": abs(run["peak_insertion_mN"] - ref["peak_insertion_mN"]) / ref["peak_insertion_mN"],
         "peak_wall": abs(run["peak_wall_mN"] - ref["peak_wall_mN"]) / ref["peak_wall_mN"],
         "angular_deg": abs(run["angular_deg"] - ref["angular_deg"]),
+        "peak_membrane": (abs(run["peak_membrane_mN"] - ref["peak_membrane_mN"]) / ref["peak_membrane_mN"]
+                          if np.isfinite(ref["peak_membrane_mN"]) and ref["peak_membrane_mN"] > 0 else float("nan")),
     }
     d_ref, f_ref = ref["trace_depth"], ref["trace_force"]
     upto = min(run["depth_mm"], ref["depth_mm"])
@@ -122,7 +131,8 @@ def pareto_front(points):
 def label(run, varied):
     short = {"implant.elements": "el", "cochlea.segments_around": "around", "cochlea.segments_per_turn": "rings",
              "insertion.step_mm": "step_mm", "solver.residual_tolerance": "tol",
-             "contact.tolerance": "ctol", "contact.margin_mm": "margin_mm"}
+             "contact.tolerance": "ctol", "contact.margin_mm": "margin_mm", "solver.time_step_s": "dt_s",
+             "contact.friction": "mu"}
     return ", ".join(f"{short.get(k, k)} {run['params'][k]:g}" for k in varied)
 
 
@@ -138,18 +148,19 @@ def main():
     rows = []
     for r in runs:
         e = errors(r, ref) if r is not ref else {"peak_insertion": 0.0, "peak_wall": 0.0, "curve": 0.0,
-                                                  "angular_deg": 0.0, "worst": 0.0}
+                                                  "angular_deg": 0.0, "peak_membrane": 0.0, "worst": 0.0}
         rows.append((r, e))
     with open(os.path.join(args.out, "pareto.csv"), "w", newline="") as out:
         w = csv.writer(out)
         w.writerow(["run_id"] + varied + ["status", "time_s", "increments", "peak_insertion_mN", "peak_wall_mN",
-                                          "angular_deg", "err_peak_insertion", "err_peak_wall", "err_curve",
-                                          "err_angular_deg", "err_worst"])
+                                          "peak_membrane_mN", "angular_deg", "err_peak_insertion", "err_peak_wall",
+                                          "err_curve", "err_angular_deg", "err_peak_membrane", "err_worst"])
         for r, e in rows:
-            errs = [e[k] for k in ("peak_insertion", "peak_wall", "curve", "angular_deg", "worst")] if e else [""] * 5
+            errs = ([e[k] for k in ("peak_insertion", "peak_wall", "curve", "angular_deg", "peak_membrane", "worst")]
+                    if e else [""] * 6)
             w.writerow([r["run_id"]] + [r["params"][k] for k in varied] +
                        [r["status"], f"{r['time_s']:.4f}", r["increments"], f"{r['peak_insertion_mN']:.6g}",
-                        f"{r['peak_wall_mN']:.6g}", f"{r['angular_deg']:.6g}"] +
+                        f"{r['peak_wall_mN']:.6g}", f"{r['peak_membrane_mN']:.6g}", f"{r['angular_deg']:.6g}"] +
                        [f"{x:.4g}" if x != "" else "" for x in errs])
 
     agree = [(r, e) for r, e in rows if e is not None and r is not ref]
@@ -181,9 +192,11 @@ def main():
 
     print(f"reference: {label(ref, varied)}: {ref['status']}, {ref['time_s']:.2f} s, peak insertion "
           f"{ref['peak_insertion_mN']:.3f} mN, peak wall {ref['peak_wall_mN']:.3f} mN, "
+          f"peak membrane {ref['peak_membrane_mN']:.4g} mN, "
           f"{ref['angular_deg']:.2f} deg, {ref['increments']} increments\n")
-    head = "| " + " | ".join(varied) + " | time (s) | peak insertion | peak wall | curve RMS | angular depth (deg) |"
-    sep = "|" + "---|" * (len(varied) + 5)
+    head = ("| " + " | ".join(varied) +
+            " | time (s) | peak insertion | peak wall | curve RMS | angular depth (deg) | peak membrane |")
+    sep = "|" + "---|" * (len(varied) + 6)
 
     def table(items):
         print(head)
@@ -191,10 +204,11 @@ def main():
         for r, e in items:
             cells = [f"{r['params'][k]:g}" for k in varied]
             if e is None:
-                print("| " + " | ".join(cells) + f" | {r['time_s']:.3f} | {r['status']}: other outcome | | | |")
+                print("| " + " | ".join(cells) + f" | {r['time_s']:.3f} | {r['status']}: other outcome | | | | |")
             else:
                 print("| " + " | ".join(cells) + f" | {r['time_s']:.3f} | {100 * e['peak_insertion']:.3f} % | "
-                      f"{100 * e['peak_wall']:.3f} % | {100 * e['curve']:.3f} % | {e['angular_deg']:.3f} |")
+                      f"{100 * e['peak_wall']:.3f} % | {100 * e['curve']:.3f} % | {e['angular_deg']:.3f} | "
+                      + (f"{100 * e['peak_membrane']:.2f} % |" if np.isfinite(e["peak_membrane"]) else "none |"))
         print()
 
     print("The Pareto front (time against the worst relative error):\n")
