@@ -77,8 +77,11 @@ def read_study(path):
 def compare(ref, other, path):
     """The errors of one file against the reference."""
     (rr, rc, rp), (orr, oc, op) = ref, other
-    if not np.array_equal(rr["run_id"], orr["run_id"]) or set(rp) != set(op) or any(
-            not np.array_equal(rp[k], op[k]) for k in rp):
+    # The design's own parameters must be the same; a single-valued one (a resolution set for the
+    # whole study, implant.elements = [100]) may differ: that is what is compared.
+    design = [k for k in rp if len(np.unique(rp[k])) > 1]
+    if not np.array_equal(rr["run_id"], orr["run_id"]) or any(
+            k not in op or not np.array_equal(rp[k], op[k]) for k in design):
         sys.exit(f"{path}: not the reference's runs and cells (another design, or a partial study)")
     e = {"time_s": float(orr["time_s"].sum()), "runs": len(orr["run_id"])}
     e["runs_per_s"] = e["runs"] / e["time_s"]

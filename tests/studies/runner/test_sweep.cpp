@@ -53,6 +53,47 @@ pid_t start_sweep(const TempDir& dir, const std::string& study, const std::strin
   return pid;
 }
 
+/// The comma-separated cells of one line (the plot scripts write no quoted commas; Python's csv
+/// module ends its lines with \r\n).
+std::vector<std::string> csv_cells(std::string line) {
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  std::vector<std::string> cells;
+  for (std::size_t at = 0, next; at <= line.size(); at = next + 1) {
+    next = std::min(line.find(',', at), line.size());
+    cells.push_back(line.substr(at, next - at));
+  }
+  return cells;
+}
+
+/// A CSV file as rows of column name -> cell.
+std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  REQUIRE(std::getline(in, line));
+  const std::vector<std::string> names = csv_cells(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = csv_cells(line);
+    REQUIRE(cells.size() == names.size());
+    std::map<std::string, std::string>& row = rows.emplace_back();
+    for (std::size_t i = 0; i < names.size(); ++i) row[names[i]] = cells[i];
+  }
+  return rows;
+}
+
+/// Runs a plot script with its arguments; returns what it printed, after requiring exit 0.
+std::string run_script(const TempDir& dir, const std::string& script, const std::string& arguments) {
+  const std::string cmd = "cd '" + dir.path.string() + "' && /usr/bin/python3 '" CISIM_SOURCE_DIR "/studies/plots/" +
+                          script + "' " + arguments + " > script.log 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(dir.file("script.log"));
+  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  INFO(log);
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+  return log;
+}
+
 }  // namespace
 
 TEST_CASE("a study's data are the same bit for bit on 1 and 2 threads", "[studies][sweep]") {
@@ -397,14 +438,7 @@ TEST_CASE("path_noise.py gives each resolution's runs, mean and spread, as the s
                                            "[[parameter]]\npath = \"implant.elements\"\nvalues = [20, 30]\n"
                                            "[[parameter]]\npath = \"insertion.target_depth_mm\"\nvalues = [8.0]\n";
   REQUIRE(cisim_in(dir, "sweep noise.toml -o n.h5 -q") == 0);
-  const std::string cmd = "/usr/bin/python3 '" CISIM_SOURCE_DIR "/studies/plots/path_noise.py' '" + dir.file("n.h5") +
-                          "' --csv '" + dir.file("n.csv") + "' > '" + dir.file("noise.log") + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream log_in(dir.file("noise.log"));
-  const std::string log((std::istreambuf_iterator<char>(log_in)), std::istreambuf_iterator<char>());
-  INFO(log);
-  REQUIRE(WIFEXITED(status));
-  REQUIRE(WEXITSTATUS(status) == 0);
+  const std::string log = run_script(dir, "path_noise.py", "n.h5 --csv n.csv");
   CHECK_THAT(log, Catch::Contains("| implant.elements | runs |"));
   // The file's own numbers, grouped by elements.
   cisim::h5::Reader r(dir.file("n.h5"));
@@ -413,40 +447,71 @@ TEST_CASE("path_noise.py gives each resolution's runs, mean and spread, as the s
   REQUIRE(elements.size() == 6u);
   std::map<int, std::vector<double>> by_elements;
   for (std::size_t i = 0; i < elements.size(); ++i) by_elements[static_cast<int>(elements[i])].push_back(peak[i]);
-  // The CSV: a header, then one row per resolution with its runs, mean and sample sd.
-  std::ifstream csv(dir.file("n.csv"));
-  std::string header, row;
-  REQUIRE(std::getline(csv, header));
-  std::vector<std::string> names;
-  for (std::size_t at = 0, next; at <= header.size(); at = next + 1) {
-    next = std::min(header.find(',', at), header.size());
-    names.push_back(header.substr(at, next - at));
-  }
-  const auto column = [&](const std::string& name) {
-    const auto it = std::find(names.begin(), names.end(), name);
-    REQUIRE(it != names.end());
-    return static_cast<std::size_t>(it - names.begin());
-  };
-  int rows = 0;
-  while (std::getline(csv, row)) {
-    std::vector<std::string> cells;
-    for (std::size_t at = 0, next; at <= row.size(); at = next + 1) {
-      next = std::min(row.find(',', at), row.size());
-      cells.push_back(row.substr(at, next - at));
-    }
-    const int n_elements = static_cast<int>(std::stod(cells[column("implant.elements")]));
+  // The CSV: one row per resolution with its runs, mean and sample sd.
+  const auto rows = read_csv(dir.file("n.csv"));
+  for (const auto& row : rows) {
+    const int n_elements = static_cast<int>(std::stod(row.at("implant.elements")));
     const std::vector<double>& v = by_elements.at(n_elements);
     double mean = 0.0, ss = 0.0;
     for (double x : v) mean += x / static_cast<double>(v.size());
     for (double x : v) ss += (x - mean) * (x - mean);
-    INFO(n_elements << " elements: " << row);
-    CHECK(std::stoi(cells[column("runs")]) == 3);
-    CHECK(std::stod(cells[column("peak_insertion_mN_mean")]) == Approx(mean).epsilon(1e-12));
-    CHECK(std::stod(cells[column("peak_insertion_mN_sd")]) == Approx(std::sqrt(ss / 2.0)).epsilon(1e-9).margin(1e-12));
+    INFO(n_elements << " elements");
+    CHECK(std::stoi(row.at("runs")) == 3);
+    CHECK(std::stod(row.at("peak_insertion_mN_mean")) == Approx(mean).epsilon(1e-12));
+    CHECK(std::stod(row.at("peak_insertion_mN_sd")) == Approx(std::sqrt(ss / 2.0)).epsilon(1e-9).margin(1e-12));
     CHECK(mean > 0.0);  // 8 mm reach the wall
-    ++rows;
   }
-  CHECK(rows == 2);
+  CHECK(rows.size() == 2u);
+}
+
+TEST_CASE("slice_error.py gives a study's outcome and cell errors against a reference study, as the files hold them",
+          "[studies][sweep][plots]") {
+  if (!cisim::test::have_python_modules("matplotlib, h5py, numpy")) return;
+  TempDir dir;
+  // The same 8 runs (2 angles x 2 frictions x 2 tilts of |N(0, 1 deg)|, pushed 8 mm) at 20 and at
+  // 40 elements, the finer one the reference.
+  for (const int elements : {20, 40})
+    std::ofstream(dir.file(fmt::format("e{}.toml", elements)))
+        << "seed = 5\n[repetitions]\ncount = 2\ntool_tilt_sd_deg = 1.0\n"
+           "[[parameter]]\npath = \"insertion.angle_deg\"\nvalues = [0.0, 40.0]\n"
+           "[[parameter]]\npath = \"contact.friction\"\nvalues = [0.1, 0.45]\n"
+           "[[parameter]]\npath = \"insertion.target_depth_mm\"\nvalues = [8.0]\n"
+           "[[parameter]]\npath = \"implant.elements\"\nvalues = ["
+        << elements << "]\n";
+  REQUIRE(cisim_in(dir, "sweep e20.toml -o e20.h5 -q") == 0);
+  REQUIRE(cisim_in(dir, "sweep e40.toml -o e40.h5 -q") == 0);
+  const std::string log = run_script(dir, "slice_error.py", "e40.h5 e20.h5 -o slice --label e20.h5=coarse");
+  CHECK_THAT(log, Catch::Contains("| coarse |"));
+  CHECK(std::filesystem::file_size(dir.file("slice/slice.png")) > 10000u);
+  // The files' own numbers: outcomes run by run, the cells' mean peak push and wall force.
+  cisim::h5::Reader ref(dir.file("e40.h5")), coarse(dir.file("e20.h5"));
+  const auto status_ref = ref.read("/runs/summary/status"), status = coarse.read("/runs/summary/status");
+  REQUIRE(status.size() == 8u);
+  double differ = 0.0;
+  for (std::size_t i = 0; i < status.size(); ++i) differ += status[i] != status_ref[i] ? 1.0 / 8.0 : 0.0;
+  const auto worst_cell = [&](const std::string& scalar) {
+    const auto m_ref = ref.read("/aggregate/" + scalar + "/mean"), m = coarse.read("/aggregate/" + scalar + "/mean");
+    REQUIRE(m.size() == 4u);
+    double worst = 0.0;
+    for (std::size_t c = 0; c < m.size(); ++c)
+      if (m_ref[c] > 0.0) worst = std::max(worst, std::abs(m[c] - m_ref[c]) / m_ref[c]);
+    return worst;
+  };
+  const auto rows = read_csv(dir.file("slice/slice.csv"));
+  REQUIRE(rows.size() == 2u);  // the reference, then the coarse file
+  CHECK(rows[0].at("name") == "e40");
+  CHECK(std::stod(rows[0].at("worst")) == 0.0);
+  const auto& row = rows[1];
+  CHECK(row.at("name") == "coarse");
+  CHECK(std::stod(row.at("outcome_runs")) == Approx(differ).margin(1e-9));
+  const double push = worst_cell("peak_insertion_force_mN"), wall = worst_cell("peak_wall_force_mN");
+  CHECK(std::stod(row.at("peak_insertion_force_mN_max")) == Approx(push).epsilon(1e-5));
+  CHECK(std::stod(row.at("peak_wall_force_mN_max")) == Approx(wall).epsilon(1e-5));
+  CHECK(push > 1e-4);  // 20 elements are not 40: the measure sees the difference
+  CHECK(std::stod(row.at("worst")) == Approx(std::max({differ, push, wall})).epsilon(1e-5));
+  // Run by run: 8 rows, each with the reference's status beside its own.
+  const auto runs = read_csv(dir.file("slice/slice_runs.csv"));
+  CHECK(runs.size() == 8u);
 }
 
 TEST_CASE("a study's failed runs are drawn one picture a run, each repeated to the same outcome", "[studies][sweep][plots]") {
