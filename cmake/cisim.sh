@@ -7,6 +7,9 @@
 #   bash cmake/cisim.sh run [scene.toml] [-o out.h5]   # one insertion (no scene: the built-in one)
 #   bash cmake/cisim.sh test                           # the whole test suite (ctest), MPI's included
 #   bash cmake/cisim.sh bench [benchmark args]         # the Google Benchmark suite
+#   bash cmake/cisim.sh pareto [case ...]              # run time against error: each case's study
+#                                                      # and its CSV, PNG and tables in results/
+#                                                      # (wall sofa knobs slice; about 2 h on 2 cores)
 #   bash cmake/cisim.sh paraview                       # installs ParaView, opens the frames in pvbatch
 #   bash cmake/cisim.sh fuzz [runs]                    # a libFuzzer smoke of every fuzz target
 #                                                      # (clang, ASan, UBSan; CI runs it)
@@ -71,6 +74,32 @@ case "$what" in
     ;;
   test) exec ctest --preset "$preset" -j "$(nproc)" ;;
   bench) exec "build/$preset/bench/cisim_bench" "$@" ;;
+  pareto)
+    # The cases of results/pareto.md: the built-in insertion over elements x the wall's rings
+    # (wall), SOFA's scene (sofa), the search margin x the contact tolerance (knobs), and the
+    # 36-run slice of the built-in study at both presets (slice). Each study runs one run a core;
+    # its runs' own wall times are what the plots show.
+    cisim="build/$preset/studies/cisim"
+    mkdir -p build/pareto
+    for case in "${@:-wall sofa knobs slice}"; do
+      for c in $case; do
+        if [[ "$c" == slice ]]; then
+          for r in fast accurate; do
+            "$cisim" sweep "studies/scenes/pareto_slice_${r}_study.toml" -q -o "build/pareto/slice_$r.h5"
+          done
+          mkdir -p results/pareto_slice
+          /usr/bin/python3 studies/plots/slice_error.py build/pareto/slice_accurate.h5 build/pareto/slice_fast.h5 \
+            -o results/pareto_slice --label slice_accurate.h5=accurate --label slice_fast.h5=fast |
+            tee results/pareto_slice/tables.md
+        else
+          "$cisim" sweep "studies/scenes/pareto_${c}_study.toml" -q -o "build/pareto/$c.h5"
+          mkdir -p "results/pareto_$c"
+          /usr/bin/python3 studies/plots/pareto.py "build/pareto/$c.h5" -o "results/pareto_$c" |
+            tee "results/pareto_$c/tables.md"
+        fi
+      done
+    done
+    ;;
   fuzz)
     # Each target from its seed corpus and every input that ever crashed one (tests/fuzz/), a
     # fixed number of runs with a fixed seed: the same inputs every time.

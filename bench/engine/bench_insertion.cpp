@@ -1,12 +1,16 @@
-// One whole insertion on one core, through the same path as `cisim run`: the built-in insertion
-// (theta = 0, mu = 0.25, to 20 mm, through the tool's guide: complete, the calibrated 10 MPa array
-// of the README's "The built-in array"), the same insertion frictionless to 9 mm, and to 4 mm (before the tip meets a
-// wall: the cost of the free push); and SOFA BeamAdapter's scene (studies/scenes/, the shared
-// real wall) at mu = 0 and 0.3, both complete to 20 mm; and the built-in insertion at 100 and 200 elements. Reported per insertion, with increments, ms per increment, the
-// solver work, and the split between equilibrium and dynamic increments (count and wall time).
+// One whole insertion on one core, through the same path as `cisim run` (the geometry built once,
+// the membrane with it when the scene has one): the built-in insertion (theta = 0, mu = 0.25, to
+// 20 mm, through the tool's guide: complete, the calibrated 10 MPa array of the README's "The
+// built-in array"), the same without its membrane (which it does not touch: the membrane's cost),
+// frictionless to 9 mm, and to 4 mm (before the tip meets a wall: the cost of the free push); and
+// SOFA BeamAdapter's scene (studies/scenes/, the shared real wall) at mu = 0 and 0.3, both complete
+// to 20 mm; and the built-in insertion at 100 and 200 elements. Reported per insertion, with
+// increments, ms per increment, the solver work, and the split between equilibrium and dynamic
+// increments (count and wall time).
 #include "engine/geometry/cochlea.hpp"
 #include "engine/geometry/surface_index.hpp"
 #include "engine/insertion/insertion.hpp"
+#include "engine/insertion/scene_geometry.hpp"
 #include "engine/scene/scene.hpp"
 
 #include <benchmark/benchmark.h>
@@ -24,13 +28,13 @@ std::string with(std::string text, const std::string& key, const std::string& va
 }
 
 void run(benchmark::State& state, const cisim::BeamScene& scene) {
-  const cisim::CochleaModel cochlea = cisim::build_cochlea(scene.cochlea);  // shared by every run
-  const cisim::SurfaceIndex wall(cochlea.wall);
+  const cisim::SceneGeometry geometry = cisim::build_scene_geometry(scene);  // shared by every run
   double increments = 0, newton = 0, sweeps = 0, depth = 0, ms_per_increment = 0;
   double quasi_static = 0, dynamic = 0, dynamic_ms = 0, losses = 0;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
-    const cisim::InsertionResult r = cisim::run_insertion(scene, cochlea, wall);
+    const cisim::InsertionResult r =
+        cisim::run_insertion(scene, geometry.cochlea, geometry.wall, false, geometry.membrane.get());
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     ms_per_increment = ms / static_cast<double>(std::max<std::size_t>(1, r.increments.size()));
     if (r.status == cisim::InsertionStatus::failed) state.SkipWithError(r.reason.c_str());
@@ -61,6 +65,11 @@ void run(benchmark::State& state, const cisim::BeamScene& scene) {
 void run(benchmark::State& state, const std::string& text) { run(state, cisim::parse_scene_text(text, "bench")); }
 
 void BM_DefaultInsertion(benchmark::State& state) { run(state, cisim::default_insertion_toml()); }
+
+/// The built-in insertion with `[membrane] enabled = false`: no membrane index, shell or queries.
+void BM_DefaultWithoutMembrane(benchmark::State& state) {
+  run(state, with(cisim::default_insertion_toml(), "enabled", "false"));
+}
 
 /// SOFA's scene as shipped, with its friction replaced; skipped without ../shared.
 void BM_SofaScene(benchmark::State& state, double friction) {
@@ -94,6 +103,7 @@ void BM_FreePushTo4mm(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_DefaultInsertion)->Name("insertion/default_mu0.25")->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_DefaultWithoutMembrane)->Name("insertion/default_mu0.25_no_membrane")->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK(BM_DefaultWithElements)->Name("insertion/default_elements")->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_FrictionlessTo9mm)->Name("insertion/mu0_to_9mm_complete")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreePushTo4mm)->Name("insertion/free_push_to_4mm")->Unit(benchmark::kMillisecond);

@@ -510,10 +510,14 @@ NewtonOutcome newton_with_contact(const StepContext& ctx, BeamWorkspace& ws, Con
     // 1000 passes each to reach the scene's 1e-8. So the solve stops at 1e-2 of the residual (at
     // most kLoosestContactTolerance); such forces do not make a result (contact_ok above), and the
     // iterate after them, nearer balance, solves tight. The single linearisation's one solve is
-    // its result: tight.
+    // its result: tight. So is the solve of an iterate already balanced, which waits only for its
+    // forces: a scene's tolerance below a hundredth of the balanced residual left every solve
+    // loose (1e-9 against the built-in insertion's 4.3e-7 at its first contact, which then
+    // failed, as did every tolerance below 1e-8: results/pareto.md, "The other knobs").
     const double tight = std::min(ctx.spec.tolerance, std::max(1e-10, 1e-2 * check.residual));
     const ContactTolerance contact_tolerance{
-        single ? tight : std::max(tight, std::min(kLoosestContactTolerance, 1e-2 * check.residual)), tight};
+        single || balanced ? tight : std::max(tight, std::min(kLoosestContactTolerance, 1e-2 * check.residual)),
+        tight};
     // The residual of two iterations back, to 1e-6: the iterates cycle. A point on the crease of
     // two faces that are closest in turn is pushed out along one normal, then the other (a soft
     // array along the wall at mu = 0.05 swapped its 107 contacts' planes so, at a residual of 4.95,

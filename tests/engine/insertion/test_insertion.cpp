@@ -150,6 +150,33 @@ TEST_CASE("The built-in insertion at mu = 0.25 needs no step cut and few Newton 
   check_invariants(scene, r);
 }
 
+TEST_CASE("A contact tolerance far below the balanced residual still converges, to the same insertion", "[insertion][contact]") {
+  // The contact solve of an iterate far from balance stops at a hundredth of its residual; one of
+  // an iterate already balanced must solve to the scene's tolerance. At 1e-9 and 1e-10 every solve
+  // of the built-in insertion stayed loose against its balanced residual of 4.3e-7, and it failed
+  // at its first contact (4.6 mm): "no dynamic step ... the last contact forces solved loosely".
+  const std::string base = default_insertion_toml();
+  const auto with_tolerance = [&](const std::string& tolerance) {
+    const std::regex line("\ntolerance = [^\n]*");
+    REQUIRE(std::regex_search(base, line));
+    std::string text = std::regex_replace(base, line, "\ntolerance = " + tolerance);
+    return std::regex_replace(text, std::regex("\ntarget_depth_mm = [^\n]*"), "\ntarget_depth_mm = 8.0");
+  };
+  const InsertionResult scene_default = insert(with_tolerance("1e-6"));
+  REQUIRE(scene_default.status == InsertionStatus::complete);
+  for (const char* tolerance : {"1e-9", "1e-10"}) {
+    const BeamScene scene = parse_scene_text(with_tolerance(tolerance), "test.toml");
+    REQUIRE(scene.contact.tolerance == Approx(std::stod(tolerance)));
+    const InsertionResult r = insert(scene);
+    INFO("contact tolerance " << tolerance << ": " << status_name(r.status) << ": " << r.reason);
+    REQUIRE(r.status == InsertionStatus::complete);
+    CHECK(r.peak_insertion_force_N > 1e-3);  // 8 mm are past the first contact (2.4 mN of push)
+    CHECK(r.peak_wall_force_N > 1e-3);
+    CHECK(r.peak_insertion_force_N == Approx(scene_default.peak_insertion_force_N).epsilon(1e-4));
+    check_invariants(scene, r);
+  }
+}
+
 TEST_CASE("The insertion force rises with depth and with friction", "[insertion]") {
   const BeamScene frictionless = parse_scene_text(built_in_with(0.0, 0.0, 0.0, 7.5), "test.toml");
   const BeamScene rough = parse_scene_text(built_in_with(0.25, 0.0, 0.0, 7.5), "test.toml");
