@@ -39,6 +39,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pareto import pareto_front  # noqa: E402  (this folder's pareto.py: the points no other beats)
+
 SCHEMA = "cisim-study/1"
 FORCES = ("peak_insertion_force_mN", "peak_wall_force_mN")
 LENGTHS = ("depth_mm", "angular_depth_deg")
@@ -101,17 +103,6 @@ def compare(ref, other, path):
         e[f"{k}_max"], e[f"{k}_median"] = float(np.max(d)), float(np.median(d))
     e["worst"] = max(e["outcome_runs"], *(e[f"{k}_max"] for k in FORCES))
     return e
-
-
-def pareto_front(points):
-    """Indices of the points no other point beats in both time and error."""
-    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
-    front, best = [], float("inf")
-    for i in order:
-        if points[i][1] < best:
-            front.append(i)
-            best = points[i][1]
-    return front
 
 
 def main():

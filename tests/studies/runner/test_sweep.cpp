@@ -415,14 +415,8 @@ TEST_CASE("the plot script draws a study's four figures", "[studies][sweep][plot
   TempDir dir;
   std::ofstream(dir.file("study.toml")) << kStudy;
   REQUIRE(cisim_in(dir, "sweep study.toml -o s.h5 -q") == 0);
-  const std::string cmd = "/usr/bin/python3 '" CISIM_SOURCE_DIR "/studies/plots/plot_study.py' '" + dir.file("s.h5") +
-                          "' -o '" + dir.file("plots") + "' > '" + dir.file("plot.log") + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(dir.file("plot.log"));
-  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string log = run_script(dir, "plot_study.py", "s.h5 -o plots");
   INFO(log);
-  REQUIRE(WIFEXITED(status));
-  REQUIRE(WEXITSTATUS(status) == 0);
   for (const char* png : {"peak_wall_force.png", "peak_membrane_force.png", "outcome_rates.png",
                           "insertion_force_vs_depth.png"}) {
     INFO(png);
@@ -519,15 +513,9 @@ TEST_CASE("a study's failed runs are drawn one picture a run, each repeated to t
   TempDir dir;
   std::ofstream(dir.file("study.toml")) << kStudy;  // its Newton limit of 1 fails runs by design
   REQUIRE(cisim_in(dir, "sweep study.toml -o s.h5 -q") == 0);
-  const std::string cmd = "cd '" + dir.path.string() + "' && /usr/bin/python3 '" CISIM_SOURCE_DIR
-                          "/studies/plots/plot_study_runs.py' s.h5 --study study.toml -o runs --statuses failed "
-                          "--limit 2 --cisim '" CISIM_EXE "' > runs.log 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(dir.file("runs.log"));
-  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string log = run_script(dir, "plot_study_runs.py",
+                                     "s.h5 --study study.toml -o runs --statuses failed --limit 2 --cisim '" CISIM_EXE "'");
   INFO(log);
-  REQUIRE(WIFEXITED(status));
-  REQUIRE(WEXITSTATUS(status) == 0);
   CHECK_THAT(log, Catch::Contains("failed in the study, failed repeated"));
   CHECK_THAT(log, Catch::Contains("wrote 2 pictures"));
   CHECK(std::filesystem::file_size(dir.file("runs/contact_sheet.png")) > 10000u);
