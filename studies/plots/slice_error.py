@@ -155,7 +155,7 @@ def main():
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel(f"the study's run time (s, the sum of its {len(ref[0]['run_id'])} runs, one thread each)")
-    ax.set_ylabel("worst: outcomes that differ, cell mean peak push or wall force")
+    ax.set_ylabel("worst error: outcomes, cell mean peak forces")
     ax.set_title("A slice of the built-in study: run time against error", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
