@@ -9,7 +9,7 @@
 #   bash cmake/cisim.sh bench [benchmark args]         # the Google Benchmark suite
 #   bash cmake/cisim.sh pareto [case ...]              # run time against error: each case's study
 #                                                      # and its CSV, PNG and tables in results/
-#                                                      # (wall sofa knobs slice; about 2 h on 2 cores)
+#                                                      # (wall sofa knobs membrane slice; about 2 h on 2 cores)
 #   bash cmake/cisim.sh paraview                       # installs ParaView, opens the frames in pvbatch
 #   bash cmake/cisim.sh fuzz [runs]                    # a libFuzzer smoke of every fuzz target
 #                                                      # (clang, ASan, UBSan; CI runs it)
@@ -81,7 +81,7 @@ case "$what" in
     # its runs' own wall times are what the plots show.
     cisim="build/$preset/studies/cisim"
     mkdir -p build/pareto
-    for case in "${@:-wall sofa knobs slice}"; do
+    for case in "${@:-wall sofa knobs membrane slice}"; do
       for c in $case; do
         if [[ "$c" == slice ]]; then
           for r in fast accurate; do

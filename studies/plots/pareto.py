@@ -38,12 +38,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 SCHEMA = "cisim-study/1"
-KNOBS = ("implant.elements", "cochlea.segments_around", "cochlea.segments_per_turn", "insertion.step_mm",
+KNOBS = ("implant.elements", "cochlea.segments_around", "cochlea.segments_per_turn",
+         "cochlea.membrane_segments_across", "insertion.step_mm",
          "solver.residual_tolerance", "contact.tolerance", "contact.margin_mm", "solver.time_step_s")
 # The finest value of each knob: the most elements and wall segments, the widest search margin, the
 # smallest everything else.
 FINEST = {"implant.elements": max, "cochlea.segments_around": max, "cochlea.segments_per_turn": max,
-          "contact.margin_mm": max}  # a wider search misses no contact a step closes
+          "cochlea.membrane_segments_across": max, "contact.margin_mm": max}  # a wider search misses no contact a step closes
 
 
 def read_runs(path):
@@ -130,7 +131,7 @@ def pareto_front(points):
 
 def label(run, varied):
     short = {"implant.elements": "el", "cochlea.segments_around": "around", "cochlea.segments_per_turn": "rings",
-             "insertion.step_mm": "step_mm", "solver.residual_tolerance": "tol",
+             "cochlea.membrane_segments_across": "across", "insertion.step_mm": "step_mm", "solver.residual_tolerance": "tol",
              "contact.tolerance": "ctol", "contact.margin_mm": "margin_mm", "solver.time_step_s": "dt_s",
              "contact.friction": "mu"}
     return ", ".join(f"{short.get(k, k)} {run['params'][k]:g}" for k in varied)
