@@ -76,8 +76,9 @@ case "$what" in
   bench) exec "build/$preset/bench/cisim_bench" "$@" ;;
   pareto)
     # The cases of results/pareto.md: the built-in insertion over elements x the wall's rings
-    # (wall), SOFA's scene (sofa), the search margin x the contact tolerance (knobs), and the
-    # 36-run slice of the built-in study at both presets (slice). Each study runs one run a core;
+    # (wall), SOFA's scene (sofa), the search margin x the contact tolerance (knobs), one run that
+    # presses the membrane over its mesh (membrane), and the 36-run slice of the built-in study at
+    # both presets (slice). Each study runs one run a core;
     # its runs' own wall times are what the plots show.
     cisim="build/$preset/studies/cisim"
     mkdir -p build/pareto
